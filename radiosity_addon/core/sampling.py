@@ -1,0 +1,124 @@
+"""Sample points on patches and directions on the hemisphere.
+
+Patches are bilinear quads (triangles repeat their last corner), parametrised by (u, v) in [0,1]^2:
+x(u,v) = (1-u)(1-v) c0 + u(1-v) c1 + uv c2 + (1-u)v c3. Points come with area weights (the Jacobian
+|dx/du x dx/dv|), normalised to sum to 1 per patch, so weighted means are area means.
+"""
+import numpy as np
+
+
+def bilinear(corners, u, v):
+    """Points (P,S,3) at parameters u, v of shape (P,S) or (S,)."""
+    u = np.broadcast_to(u, (len(corners),) + np.shape(u)[-1:])[..., None]
+    v = np.broadcast_to(v, (len(corners),) + np.shape(v)[-1:])[..., None]
+    c = corners[:, None]
+    return ((1 - u) * (1 - v) * c[..., 0, :] + u * (1 - v) * c[..., 1, :]
+            + u * v * c[..., 2, :] + (1 - u) * v * c[..., 3, :])
+
+
+def jacobian(corners, u, v):
+    """Area element |dx/du x dx/dv| (P,S) at parameters u, v."""
+    u = np.broadcast_to(u, (len(corners),) + np.shape(u)[-1:])[..., None]
+    v = np.broadcast_to(v, (len(corners),) + np.shape(v)[-1:])[..., None]
+    c = corners[:, None]
+    du = (1 - v) * (c[..., 1, :] - c[..., 0, :]) + v * (c[..., 2, :] - c[..., 3, :])
+    dv = (1 - u) * (c[..., 3, :] - c[..., 0, :]) + u * (c[..., 2, :] - c[..., 1, :])
+    return np.linalg.norm(np.cross(du, dv), axis=-1)
+
+
+def _weighted(corners, u, v):
+    pts = bilinear(corners, u, v)
+    w = jacobian(corners, u, v)
+    if w.ndim == 1:
+        w = w[None]
+    w = w * np.ones(pts.shape[:2])
+    w /= w.sum(axis=1, keepdims=True)
+    return pts, w
+
+
+def gauss_points(corners, n, quad_weights=True):
+    """n x n Gauss-Legendre points on each patch: points (P,n*n,3) and area weights (P,n*n)."""
+    x, wx = np.polynomial.legendre.leggauss(n)
+    x, wx = 0.5 * (x + 1), 0.5 * wx
+    u, v = (a.ravel() for a in np.meshgrid(x, x, indexing="ij"))
+    wq = np.outer(wx, wx).ravel()
+    pts = bilinear(corners, u, v)
+    w = jacobian(corners, u, v) * wq
+    w /= w.sum(axis=1, keepdims=True)
+    return pts, w
+
+
+def stratified_points(corners, n, rng):
+    """n x n jittered points per patch (P,n*n,3) with area weights (P,n*n)."""
+    P = len(corners)
+    g = (np.arange(n * n) // n, np.arange(n * n) % n)
+    u = (g[0][None] + rng.random((P, n * n))) / n
+    v = (g[1][None] + rng.random((P, n * n))) / n
+    return _weighted(corners, u, v)
+
+
+def random_points(corners, count, rng):
+    """`count` uniformly random points per patch, exactly area-uniform: (P,count,3).
+
+    Uses rejection-free sampling of the two triangles (0,1,2) and (0,2,3) in proportion to area."""
+    P = len(corners)
+    c0, c1, c2, c3 = (corners[:, k][:, None] for k in range(4))
+    a1 = np.linalg.norm(np.cross(c1 - c0, c2 - c0), axis=-1)
+    a2 = np.linalg.norm(np.cross(c2 - c0, c3 - c0), axis=-1)
+    first = rng.random((P, count)) * (a1 + a2) < a1
+    r1, r2 = rng.random((P, count, 1)), rng.random((P, count, 1))
+    s = np.sqrt(r1)
+    b0, b1, b2 = 1 - s, s * (1 - r2), s * r2
+    p_first = b0 * c0 + b1 * c1 + b2 * c2
+    p_second = b0 * c0 + b1 * c2 + b2 * c3
+    return np.where(first[..., None], p_first, p_second)
+
+
+def tangent_frames(normals):
+    """Orthonormal tangents (t, b) for unit normals (N,3), (t, b, n) right-handed."""
+    n = np.asarray(normals, dtype=np.float64)
+    helper = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t = np.cross(helper, n)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    return t, np.cross(n, t)
+
+
+def cosine_directions(P, n, rng):
+    """Stratified cosine-weighted local directions (P, k*k, 3), z = normal, k = ceil(sqrt(n)):
+    one jittered sample per cell of a k x k grid over the unit square, mapped by Malley's method."""
+    k = int(np.ceil(np.sqrt(n)))
+    cells = np.arange(k * k)
+    r1 = (cells // k + rng.random((P, k * k))) / k
+    r2 = (cells % k + rng.random((P, k * k))) / k
+    r = np.sqrt(r1)
+    phi = 2 * np.pi * r2
+    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))], axis=-1)
+
+
+def to_world(local, normals):
+    """Rotate local directions (P,S,3) (z along the normal) into world space."""
+    t, b = tangent_frames(normals)
+    return (local[..., 0:1] * t[:, None] + local[..., 1:2] * b[:, None] + local[..., 2:3] * normals[:, None])
+
+
+class PatchSampler:
+    """Area-uniform random points on patches chosen by index (one point per index).
+
+    Each patch is split along its 0-2 diagonal; a point falls in either triangle in proportion to
+    its area, then uniformly inside it (square-root barycentric mapping)."""
+
+    def __init__(self, corners):
+        c = np.asarray(corners, dtype=np.float64)
+        e1, e2, e3 = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0], c[:, 3] - c[:, 0]
+        a1 = np.linalg.norm(np.cross(e1, e2), axis=1)
+        a2 = np.linalg.norm(np.cross(e2, e3), axis=1)
+        # one row per patch: c0, e1, e2, e3, split fraction -> a single gather per sample
+        self.table = np.concatenate([c[:, 0], e1, e2, e3, (a1 / (a1 + a2))[:, None]], axis=1)
+
+    def sample(self, idx, rng):
+        t = self.table[idx]
+        r0, r1, r2 = rng.random((3, len(idx)))
+        s = np.sqrt(r1)
+        b1, b2 = (s * (1 - r2))[:, None], (s * r2)[:, None]
+        first = (r0 < t[:, 12])[:, None]
+        return t[:, 0:3] + np.where(first, b1 * t[:, 3:6] + b2 * t[:, 6:9], b1 * t[:, 6:9] + b2 * t[:, 9:12])

@@ -1,0 +1,176 @@
+"""Scene: validated input arrays of the radiosity core.
+
+Units and conventions
+- vertices: (V,3) metres, world space.
+- faces: sequence of vertex-index sequences (triangles, quads, planar n-gons). The front side is the
+  counter-clockwise side (right-hand normal). Patches emit and receive on the front side only; the
+  back side is opaque and black (it blocks light but neither reflects nor emits).
+- reflectance: (F,3) diffuse albedo per face, linear RGB, each in [0, 1). (F,) and (3,) broadcast.
+- emission: (F,3) emitted radiosity (exitance) per face in W/m^2, linear RGB, >= 0. A Lambertian
+  emitter of radiance L has exitance pi * L.
+- lights: PointLight / SunLight / AreaLight / Sky objects (see lights.py); their direct light is
+  computed at the receiving patches and then reflected like any other energy.
+"""
+import warnings
+
+import numpy as np
+
+
+from .errors import InvalidScene, RadiosityWarning
+from .geometry import is_convex_2d, newell_normal, project_2d, triangulate_2d
+from .lights import validate_lights
+
+#: Vertices may deviate from their face's plane by this fraction of the face's size.
+PLANARITY_TOLERANCE = 1e-4
+#: Faces bent by more than PLANARITY_TOLERANCE but at most this are split into triangles (with a
+#: RadiosityWarning); beyond it the face is refused, as its triangulation would be arbitrary.
+NONPLANAR_LIMIT = 0.05
+
+
+class Scene:
+    """Validated geometry, materials and lights. Derived per-face data is computed once here.
+
+    Attributes (besides the inputs): face_normal (F,3) unit, face_area (F,) m^2,
+    face_triangles: list of (k,3) vertex-index arrays (convex faces keep their polygon as one piece,
+    listed in face_convex), scale: bounding-box diagonal in metres.
+    """
+
+    def __init__(self, vertices, faces, reflectance, emission, lights=()):
+        self.vertices = _as_vertices(vertices)
+        self.faces = _as_faces(faces, len(self.vertices))
+        nf = len(self.faces)
+        self.reflectance = _per_face(reflectance, nf, "reflectance")
+        self.emission = _per_face(emission, nf, "emission")
+        bad = np.flatnonzero((self.reflectance >= 1.0).any(axis=1))
+        if bad.size:
+            raise InvalidScene(
+                f"reflectance must be below 1 (face {bad[0]} has {self.reflectance[bad[0]].tolist()}): "
+                "a surface that reflects all light makes the radiosity system singular; use at most 0.999")
+        for name, arr in (("reflectance", self.reflectance), ("emission", self.emission)):
+            neg = np.flatnonzero((arr < 0).any(axis=1))
+            if neg.size:
+                raise InvalidScene(f"{name} must be >= 0 (face {neg[0]} has {arr[neg[0]].tolist()})")
+        self.lights = validate_lights(lights)
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        self.scale = float(np.linalg.norm(hi - lo))
+        if not self.scale > 0:
+            raise InvalidScene("scene has zero extent")
+        self._face_geometry()
+
+    # ------------------------------------------------------------------ geometry per face
+    def _face_geometry(self):
+        nf = len(self.faces)
+        self.face_normal = np.zeros((nf, 3))
+        self.face_area = np.zeros(nf)
+        self.face_convex = np.zeros(nf, dtype=bool)
+        self.face_triangles = []
+        min_area = (self.scale * 1e-9) ** 2
+        bent = []
+        for f, idx in enumerate(self.faces):
+            poly = self.vertices[idx]
+            nvec = newell_normal(poly)
+            twice_area = np.linalg.norm(nvec)
+            area = 0.5 * twice_area
+            if not area > min_area:
+                raise InvalidScene(f"face {f} is degenerate (area {area:.3g} m^2); remove it before baking")
+            normal = nvec / twice_area
+            size = float(np.ptp(poly, axis=0).max())
+            dev = np.abs((poly - poly.mean(axis=0)) @ normal).max()
+            if dev > NONPLANAR_LIMIT * size:
+                raise InvalidScene(
+                    f"face {f} is not planar: a vertex lies {dev:.3g} m off its plane (face size "
+                    f"{size:.3g} m); triangulate non-planar faces before baking")
+            planar = dev <= PLANARITY_TOLERANCE * size
+            if not planar:
+                bent.append(f)
+            self.face_normal[f] = normal
+            self.face_area[f] = area
+            p2 = project_2d(poly, normal)
+            self.face_convex[f] = planar and (len(idx) == 3 or is_convex_2d(p2))
+            if self.face_convex[f]:
+                tri = np.stack([np.zeros(len(idx) - 2, int), np.arange(1, len(idx) - 1),
+                                np.arange(2, len(idx))], axis=1)
+            else:
+                try:
+                    tri = triangulate_2d(p2)
+                except ValueError:
+                    raise InvalidScene(f"face {f} is self-intersecting; fix it before baking") from None
+            self.face_triangles.append(idx[tri])
+        if bent:
+            warnings.warn(f"{len(bent)} slightly non-planar face(s) (first: face {bent[0]}) were split into "
+                          "triangles", RadiosityWarning, stacklevel=3)
+
+    @property
+    def n_faces(self):
+        return len(self.faces)
+
+    @property
+    def ray_epsilon(self):
+        """Ray-origin offset in metres: relative to the scene's size and coordinate magnitude, so it
+        stays above float32 spacing (embree works in float32) and far below modelled gaps."""
+        return 1e-5 * self.scale + 2e-6 * float(np.abs(self.vertices).max())
+
+    def has_light(self):
+        return bool(self.emission.any() or any(light.is_nonzero() for light in self.lights))
+
+    def __repr__(self):
+        return (f"Scene({len(self.vertices)} vertices, {self.n_faces} faces, {len(self.lights)} lights, "
+                f"size {self.scale:.3g} m)")
+
+
+def _as_vertices(vertices):
+    try:
+        v = np.asarray(vertices, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidScene(f"vertices must be a (V,3) array of numbers: {exc}") from None
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise InvalidScene(f"vertices must have shape (V,3), got {v.shape}")
+    if len(v) == 0:
+        raise InvalidScene("scene is empty: no vertices")
+    bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+    if bad.size:
+        raise InvalidScene(f"vertex {bad[0]} is not finite: {v[bad[0]].tolist()}")
+    return v
+
+
+def _as_faces(faces, nv):
+    out = []
+    try:
+        faces = list(faces)
+    except TypeError:
+        raise InvalidScene("faces must be a sequence of vertex-index sequences") from None
+    if not faces:
+        raise InvalidScene("scene is empty: no faces")
+    for f, face in enumerate(faces):
+        try:
+            idx = np.asarray(face, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidScene(f"face {f} is not a sequence of vertex indices") from None
+        if idx.ndim != 1 or len(idx) < 3:
+            raise InvalidScene(f"face {f} needs at least 3 vertex indices, got {np.shape(face)}")
+        if not np.all(idx == np.round(idx)) or idx.min() < 0 or idx.max() >= nv:
+            raise InvalidScene(f"face {f} has vertex indices outside 0..{nv - 1}: {list(face)}")
+        idx = idx.astype(np.int64)
+        if len(np.unique(idx)) != len(idx):
+            raise InvalidScene(f"face {f} repeats a vertex: {idx.tolist()}")
+        out.append(idx)
+    return out
+
+
+def _per_face(values, nf, name):
+    try:
+        a = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidScene(f"{name} must be numeric: {exc}") from None
+    if a.ndim == 0:
+        a = np.full((nf, 3), float(a))
+    elif a.shape == (3,) and nf != 3:
+        a = np.broadcast_to(a, (nf, 3))
+    elif a.shape == (nf,):
+        a = np.repeat(a[:, None], 3, axis=1)
+    if a.shape != (nf, 3):
+        raise InvalidScene(f"{name} must have shape ({nf},3) (one RGB triple per face), got {a.shape}")
+    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+    if bad.size:
+        raise InvalidScene(f"{name} of face {bad[0]} is not finite: {a[bad[0]].tolist()}")
+    return np.ascontiguousarray(a, dtype=np.float64)
