@@ -1,0 +1,152 @@
+"""Operator behaviour: reports for bad scenes, cancel, re-bake, save/reload, modifiers, materials."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from conftest import attribute, diffuse_material, emission_material, grid, select_only
+from radiosity_addon.blender.job import BakeError, prepare
+from radiosity_addon.core import Cancelled
+
+
+def _sun(strength=2.0):
+    bpy.ops.object.light_add(type="SUN")
+    bpy.context.object.data.energy = strength
+    return bpy.context.object
+
+
+def _lit_plane(rho=0.5):
+    plane = grid("Plane", 1.0, 2, material=diffuse_material("grey", (rho, rho, rho)))
+    _sun(2.0)
+    select_only(plane)
+    return plane
+
+
+def _attr_names(obj):
+    return sorted(a.name for a in obj.data.attributes)
+
+
+def test_nothing_selected_reports(addon):
+    plane = _lit_plane()
+    select_only()
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    with pytest.raises(BakeError, match="Nothing selected"):
+        prepare(bpy.context)
+    assert "Radiosity" not in plane.data.color_attributes
+
+
+def test_non_mesh_selection_reports(addon):
+    _lit_plane()
+    bpy.ops.object.empty_add()
+    select_only(bpy.context.object)
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    with pytest.raises(BakeError, match="No mesh in the selection"):
+        prepare(bpy.context)
+
+
+def test_no_light_reports(addon):
+    plane = grid("Plane", 1.0, 1, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    with pytest.raises(BakeError, match="No light"):
+        prepare(bpy.context)
+    assert "Radiosity" not in plane.data.color_attributes
+
+
+def test_scene_too_large_reports(addon):
+    plane = _lit_plane()
+    addon.patch_size = 1e-4                   # 10^8 patches: refused before allocating
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    with pytest.raises(BakeError, match="too large"):
+        prepare(bpy.context).run()
+    assert "Radiosity" not in plane.data.color_attributes
+
+
+def test_degenerate_faces_are_skipped(addon):
+    rho, S = 0.5, 2.0
+    me = bpy.data.meshes.new("bad")
+    verts = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0, 0), (2.5, 0, 0), (3, 0, 0)]
+    me.from_pydata(verts, [], [(0, 1, 2, 3), (4, 5, 6)])     # the triangle is collinear: zero area
+    me.materials.append(diffuse_material("grey", (rho, rho, rho)))
+    obj = bpy.data.objects.new("Bad", me)
+    bpy.context.collection.objects.link(obj)
+    _sun(S)
+    select_only(obj)
+    job = prepare(bpy.context)
+    assert any("degenerate" in r for r in job.extracted.reports)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(attribute(obj)[:4, :3], rho * S / math.pi, rtol=1e-6)
+
+
+def test_cancel_leaves_mesh_unchanged(addon):
+    plane = _lit_plane()
+    before = _attr_names(plane)
+    job = prepare(bpy.context)
+    with pytest.raises(Cancelled):
+        job.run(progress=lambda fraction, message: fraction < 0.5)
+    assert _attr_names(plane) == before
+    assert bpy.context.view_layer.material_override is None
+
+
+def test_rebake_is_idempotent_and_non_destructive(addon):
+    plane = _lit_plane()
+    co = [tuple(v.co) for v in plane.data.vertices]
+    mats = [m.name for m in plane.data.materials]
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    first, names = attribute(plane), _attr_names(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_array_equal(attribute(plane), first)
+    assert _attr_names(plane) == names
+    assert [tuple(v.co) for v in plane.data.vertices] == co
+    assert [m.name for m in plane.data.materials] == mats
+
+
+def test_save_and_reload_keeps_attribute(addon, tmp_path):
+    plane = _lit_plane()
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    values = attribute(plane)
+    path = str(tmp_path / "baked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    np.testing.assert_array_equal(attribute(bpy.data.objects["Plane"]), values)
+    assert bpy.context.scene.radiosity.last_patches > 0
+
+
+def test_only_selected_meshes_are_written_but_all_cast_shadows(addon):
+    """A blocker square between the sun and the plane shadows it without being written."""
+    plane = grid("Plane", 2.0, 9, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    blocker = grid("Blocker", 0.5, 0, location=(0, 0, 0.5), material=diffuse_material("black", (0, 0, 0)))
+    _sun(2.0)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    assert "Radiosity" not in blocker.data.color_attributes
+    L = attribute(plane)[:, 0]
+    from conftest import corner_positions
+    x = corner_positions(plane)
+    assert L[(np.abs(x[:, :2]) < 0.1).all(axis=1)].max() < 1e-6          # in the shadow
+    np.testing.assert_allclose(L[(np.abs(x[:, :2]) > 0.6).any(axis=1)], 0.5 * 2 / math.pi, rtol=1e-6)
+
+
+def test_modifier_and_material_conversions(addon):
+    """Evaluated mesh (array modifier), Principled Base Color, image texture average, Emission."""
+    plane = grid("Plane", 1.0, 1)
+    mat = bpy.data.materials.new("principled")
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    img = bpy.data.images.new("tex", 4, 4, float_buffer=True)
+    px = np.zeros((16, 4), dtype=np.float32)
+    px[:, 3] = 1
+    px[:8, :3] = (0.2, 0.4, 0.6)
+    px[8:, :3] = (0.4, 0.6, 0.8)                 # mean (0.3, 0.5, 0.7)
+    img.pixels.foreach_set(px.ravel())
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    mat.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    plane.data.materials.append(mat)
+    mod = plane.modifiers.new("array", "ARRAY")
+    mod.count = 2                              # changes topology: mapped back by nearest patch
+    _sun(2.0)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(attribute(plane)[:, :3].mean(axis=0), np.array([0.3, 0.5, 0.7]) * 2 / math.pi,
+                               rtol=1e-5)

@@ -1,0 +1,79 @@
+"""The operator's attribute against closed forms (references.md): B/pi = rho * E / pi."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from conftest import attribute, corner_positions, diffuse_material, emission_material, face_mean, grid, select_only
+
+
+def _sun(strength, rotation):
+    bpy.ops.object.light_add(type="SUN", rotation=rotation)
+    sun = bpy.context.object
+    sun.data.energy = strength
+    return sun
+
+
+@pytest.mark.parametrize("two_sided", [False, True])
+def test_sun_on_plane(addon, two_sided):
+    rho, S, tilt = 0.5, 3.0, math.radians(30)
+    plane = grid("Plane", 2.0, 3, material=diffuse_material("grey", (rho, rho, rho)))
+    _sun(S, (tilt, 0, 0))
+    addon.two_sided = two_sided
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    L = attribute(plane)
+    expected = rho * S * math.cos(tilt) / math.pi
+    np.testing.assert_allclose(L[:, :3], expected, rtol=1e-6)
+    np.testing.assert_allclose(L[:, 3], 1.0)
+    assert plane.data.color_attributes.active_color_name == "Radiosity"
+    if two_sided:
+        np.testing.assert_allclose(attribute(plane, "Radiosity_back")[:, :3], 0.0, atol=1e-9)
+
+
+def test_sun_from_below_lights_the_back_side(addon):
+    """Two-sided: a plane lit from behind stores its back side (the brighter one)."""
+    rho, S = 0.6, 2.0
+    plane = grid("Plane", 1.0, 1, material=diffuse_material("grey", (rho, rho, rho)))
+    _sun(S, (math.pi, 0, 0))                  # light travels +Z, the plane's normal is +Z
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(attribute(plane)[:, :3], rho * S / math.pi, rtol=1e-6)
+    np.testing.assert_allclose(attribute(plane, "Radiosity_front")[:, :3], 0.0, atol=1e-9)
+
+
+def test_point_light_over_plane(addon):
+    """Irradiance of a point light of power P at height h: P h / (4 pi r^3); checked at interior
+    vertices (boundary corners average only the patches inside the plane)."""
+    rho, P, h = 0.7, 200.0, 1.0
+    plane = grid("Plane", 2.0, 19, material=diffuse_material("grey", (rho, 0.5 * rho, rho)))
+    bpy.ops.object.light_add(type="POINT", location=(0.3, -0.2, h))
+    lamp = bpy.context.object
+    lamp.data.energy = P
+    lamp.data.shadow_soft_size = 0.0
+    addon.patch_size = 0.2                    # one patch per grid face (0.1 m)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    x = corner_positions(plane)
+    interior = (np.abs(x[:, :2]) < 0.95).all(axis=1)
+    r = np.linalg.norm(x - np.array(lamp.location), axis=1)
+    E = P * h / (4 * math.pi * r ** 3)
+    L = attribute(plane)
+    np.testing.assert_allclose(L[interior, 0], rho * E[interior] / math.pi, rtol=0.01)
+    np.testing.assert_allclose(L[interior, 1], 0.5 * rho * E[interior] / math.pi, rtol=0.01)
+
+
+def test_emissive_square_facing_receiver(addon):
+    """Unit squares 1 m apart (F = 0.199825): the receiver's mean B/pi = rho F S for an Emission
+    strength S; the emitter (black) reads S (radiance S everywhere, both sides)."""
+    rho, S = 0.5, 4.0
+    emitter = grid("Emitter", 1.0, 0, location=(0, 0, 1), rotation=(math.pi, 0, 0),
+                   material=emission_material("light", (1, 1, 1), S))
+    receiver = grid("Receiver", 1.0, 15, material=diffuse_material("grey", (rho, rho, rho)))
+    addon.patch_size = 1 / 16
+    select_only(receiver, emitter)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    got = face_mean(receiver, attribute(receiver))[:3]
+    np.testing.assert_allclose(got, rho * 0.199825 * S, rtol=0.02)
+    np.testing.assert_allclose(attribute(emitter)[:, :3], S, rtol=1e-6)
