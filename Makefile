@@ -14,7 +14,7 @@ $(STAMP): requirements.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) scripts/demo.py --out out
+	$(PY) scripts/demo_blender.py --out out
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests
@@ -28,6 +28,25 @@ $(VENV)/.bench-installed: $(STAMP) requirements-bench.txt
 
 bench: $(VENV)/.bench-installed
 	$(PY) bench/bench_cornell.py
+
+# Blender extension zips (one per platform) built with Blender's own builder shipped inside bpy.
+BLENDER_EXT := $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
+EMBREEX     := embreex==4.4.0.post1
+WHEELS      := wheels/embreex-4.4.0.post1-cp311-cp311-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl \
+               wheels/embreex-4.4.0.post1-cp311-cp311-win_amd64.whl
+WHEEL_PIP   := $(PY) -m pip download --quiet --no-deps --only-binary :all: --python-version 3.11 -d wheels
+
+$(WHEELS): | $(STAMP)
+	$(WHEEL_PIP) --platform manylinux_2_28_x86_64 $(EMBREEX)
+	$(WHEEL_PIP) --platform win_amd64 $(EMBREEX)
+
+extension: $(STAMP) $(WHEELS)
+	rm -rf build/extension && mkdir -p build/extension dist
+	cp -r radiosity_addon/. blender_manifest.toml build/extension/
+	cp -r wheels build/extension/wheels
+	find build/extension -name __pycache__ -prune -exec rm -rf {} +
+	$(PY) $(BLENDER_EXT) validate build/extension
+	$(PY) $(BLENDER_EXT) build --source-dir build/extension --output-dir dist --split-platforms
 
 clean:
 	rm -rf out dist .pytest_cache

@@ -7,13 +7,15 @@ import numpy as np
 
 from .formfactors.kernel import point_to_polygon
 from .lights import AreaLight, PointLight, Sky, SunLight
+from .transport import CLOSED_LOSS
 from .sampling import cosine_directions, random_points, stratified_points, to_world
 
 
 def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
     """Cosine-weighted rays from random points of each patch: (escaped fraction, closed mask).
 
-    closed[i] is True when every ray hit the front face of some patch: the hemisphere is closed."""
+    closed[i] is True when (nearly) every ray hit the front face of some patch: the hemisphere is
+    closed (see transport.CLOSED_LOSS)."""
     P = len(patches)
     escaped = np.zeros(P)
     closed = np.zeros(P, dtype=bool)
@@ -30,7 +32,7 @@ def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
         j = tri_owner[np.maximum(prim, 0)]
         front = hit & (np.einsum("prc,prc->pr", d, patches.normal[j]) < 0)
         escaped[idx] = (~hit).mean(axis=1)
-        closed[idx] = front.all(axis=1)
+        closed[idx] = (~front).mean(axis=1) <= CLOSED_LOSS
     return escaped, closed
 
 

@@ -18,6 +18,11 @@ from .errors import SceneTooLarge
 #: workspace while finalising; the direct solver adds a float64 system matrix.
 PEAK_BYTES_PER_ENTRY = {"direct": 4 + 4 + 8}
 DEFAULT_PEAK_BYTES = 4 + 4
+#: A patch counts as closed (its row is normalised to sum 1) when at most this fraction of its
+#: probe rays (or hemicube weight) escapes or hits a back face. Rays that graze an edge exactly
+#: can slip through or hit a back face in a watertight scene; a true opening this small changes
+#: the row sum by at most this much.
+CLOSED_LOSS = 0.005
 
 
 def available_memory():
@@ -97,7 +102,7 @@ def symmetrize(F, area):
     return F
 
 
-def balance(F, area, closed, iterations=50, tol=1e-7):
+def balance(F, area, closed, iterations=200, tol=1e-6):
     """Symmetric scaling G <- D G D (G = A F, so reciprocity is kept) until rows of `closed` patches
     sum to 1 and no row sums above 1. Returns (max row-sum change, iterations used).
 

@@ -1,8 +1,9 @@
 """Radiosity against a Cycles bake of the same scene (COMBINED bake = exitant radiance B/pi)."""
 import bpy
 import numpy as np
+import pytest
 
-from conftest import attribute, cycles_bake, diffuse_material, face_mean, select_only
+from conftest import attribute, cycles_bake, diffuse_material, face_mean, grid, select_only
 
 RHO = (0.5, 0.6, 0.7)
 
@@ -60,3 +61,58 @@ def test_inside_of_default_cube_matches_cycles(addon):
         print(k, ours[k] / ref[k] - 1)
     total = np.mean([ours[k] / ref[k] - 1 for k in ours], axis=0)
     print("mean radiosity/Cycles - 1 over the six sides:", total)
+
+
+def _light(kind, **props):
+    bpy.ops.object.light_add(type=kind, location=props.pop("location", (0, 0, 1)),
+                             rotation=props.pop("rotation", (0, 0, 0)))
+    lamp = bpy.context.object
+    for key, value in props.items():
+        setattr(lamp.data, key, value)
+    return lamp
+
+
+LIGHTS = {
+    "point (exposure, colour)": lambda: _light("POINT", location=(0.2, 0.1, 1.0), energy=50.0, exposure=1.0,
+                                               color=(1.0, 0.5, 0.25), shadow_soft_size=0.0),
+    "spot": lambda: _light("SPOT", location=(0.1, 0, 1.0), energy=200.0, spot_size=1.2, spot_blend=0.3,
+                           shadow_soft_size=0.0),
+    "sun": lambda: _light("SUN", rotation=(0.35, 0.2, 0), energy=3.0),
+    "area square": lambda: _light("AREA", location=(0, 0, 0.8), energy=50.0, size=0.5),
+    "area disk": lambda: _light("AREA", location=(0.1, 0, 0.6), rotation=(0.3, 0, 0), energy=50.0,
+                                shape="DISK", size=0.6),
+    "area rectangle, not normalized": lambda: _light("AREA", location=(0, 0, 0.7), energy=5.0,
+                                                     shape="RECTANGLE", size=0.4, size_y=0.8, normalize=False),
+}
+
+
+def _world(color, strength):
+    world = bpy.data.worlds.new("World")
+    bg = world.node_tree.nodes["Background"]
+    bg.inputs["Color"].default_value = (*color, 1.0)
+    bg.inputs["Strength"].default_value = strength
+    bpy.context.scene.world = world
+
+
+def _plane_against_cycles(addon, make_light, samples):
+    plane = grid("Plane", 2.0, 9, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    make_light()
+    addon.patch_size = 0.25                   # one patch per grid face (0.2 m)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours = face_mean(plane, attribute(plane))[:3]
+    ref = face_mean(plane, cycles_bake(plane, samples=samples))[:3]
+    return ours, ref
+
+
+@pytest.mark.parametrize("name", list(LIGHTS))
+def test_lamp_conversion_matches_cycles(addon, name):
+    ours, ref = _plane_against_cycles(addon, LIGHTS[name], samples=64)
+    print(name, ours / ref - 1)
+    np.testing.assert_allclose(ours, ref, rtol=0.03)
+
+
+def test_world_background_matches_cycles(addon):
+    ours, ref = _plane_against_cycles(addon, lambda: _world((0.2, 0.3, 0.4), 1.5), samples=128)
+    print("world", ours / ref - 1)
+    np.testing.assert_allclose(ours, ref, rtol=0.03)

@@ -150,3 +150,21 @@ def test_modifier_and_material_conversions(addon):
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     np.testing.assert_allclose(attribute(plane)[:, :3].mean(axis=0), np.array([0.3, 0.5, 0.7]) * 2 / math.pi,
                                rtol=1e-5)
+
+
+def test_undo_restores_the_mesh(addon):
+    """Undo after a bake brings back the mesh without attributes and without the preview. Headless
+    bpy has no event loop, so the undo step Blender pushes after an UNDO operator is pushed here."""
+    window = bpy.context.window_manager.windows[0]
+    with bpy.context.temp_override(window=window, screen=window.screen):
+        plane = _lit_plane()
+        before = _attr_names(plane)
+        bpy.ops.ed.undo_push(message="before bake")
+        assert bpy.ops.radiosity.bake() == {"FINISHED"}
+        bpy.ops.ed.undo_push(message="Bake Radiosity")
+        assert "Radiosity" in bpy.data.objects["Plane"].data.color_attributes
+        assert bpy.ops.ed.undo() == {"FINISHED"}
+        assert _attr_names(bpy.data.objects["Plane"]) == before
+        assert bpy.context.view_layer.material_override is None
+        assert bpy.ops.ed.redo() == {"FINISHED"}
+        assert "Radiosity" in bpy.data.objects["Plane"].data.color_attributes

@@ -11,6 +11,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..sampling import to_world
+from ..transport import CLOSED_LOSS
 
 
 @lru_cache(maxsize=8)
@@ -54,7 +55,8 @@ def hemicube_form_factors(patches, tracer, tri_owner, eps, resolution, progress)
         hit = prim >= 0
         j = np.where(hit, tri_owner[np.maximum(prim, 0)], 0)
         front = hit & (np.einsum("ij,ij->i", d, patches.normal[j]) < 0)
-        closed[idx] = np.bincount(rows[~front], minlength=len(idx)) == 0
+        lost = np.bincount(rows[~front], weights=weights[~front], minlength=len(idx))
+        closed[idx] = lost <= CLOSED_LOSS
         acc = np.bincount(rows[front] * P + j[front], weights=weights[front], minlength=len(idx) * P)
         F[i0:i1] = acc.reshape(len(idx), P).astype(np.float32)
         progress(i1 / P, "form factors (hemicube)")

@@ -1,0 +1,349 @@
+"""Blender scene -> core Scene.
+
+Units: Blender lengths are metres when the scene unit scale is 1 (world space of the evaluated,
+modified meshes is used as is). Colours are linear RGB (Blender's scene-linear space).
+- reflectance: Principled BSDF Base Color x (1 - Metallic) x (1 - Transmission), Diffuse BSDF Color,
+  material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour.
+- emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
+  strength S has radiance S*C.
+- lights: point/spot power P W -> PointLight(P*colour); sun strength S W/m^2 -> SunLight(S*colour)
+  travelling along the lamp's -Z; area light of power P and area A -> AreaLight(exitance P/A*colour)
+  ("Normalize" on; off: P*colour); world Background colour*strength -> Sky(radiance).
+  Every light power is multiplied by 2^exposure and by the blackbody colour when "Temperature" is on.
+Two-sided mode passes every face twice (as is and reversed; the core keeps coincident back-to-back
+faces apart) and emitters emit from both sides, as in Cycles.
+"""
+import math
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..core import AreaLight, PointLight, Scene, Sky, SunLight
+
+#: Cycles' colour of a surface without a material.
+DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
+MAX_REFLECTANCE = 0.999
+#: Faces smaller than this fraction of the scene's size squared are skipped as degenerate.
+DEGENERATE_AREA = 1e-12
+
+
+class ExtractError(Exception):
+    """The Blender scene cannot be baked; the message is for the user."""
+
+
+@dataclass
+class MeshPart:
+    """One visible mesh's polygons in the core scene."""
+    obj: bpy.types.Object        # original object
+    n_polys: int
+    poly_offset: int             # first global polygon index
+    corner_pos: np.ndarray       # (L,3) world position of every face corner of the evaluated mesh
+    corner_vert: np.ndarray      # (L,) vertex index per corner
+    corner_edge: np.ndarray      # (L,) edge index per corner
+    loop_start: np.ndarray       # (n_polys,)
+    loop_total: np.ndarray       # (n_polys,)
+    poly_normal: np.ndarray      # (n_polys,3) world space
+    poly_area: np.ndarray        # (n_polys,) m^2, world space
+    material_index: np.ndarray   # (n_polys,)
+    sharp_edge: np.ndarray       # (E,) bool
+    matches_original: bool       # evaluated topology == obj.data topology
+    skipped: int = 0             # degenerate polygons left out
+
+
+@dataclass
+class Extracted:
+    scene: Scene
+    parts: list                       # MeshPart per visible mesh
+    targets: list                     # the MeshParts to write (selected meshes)
+    face_poly: np.ndarray             # (F,) global polygon index of each core face
+    face_side: np.ndarray             # (F,) 0 = the side the normal points to, 1 = the back side
+    two_sided: bool
+    one_sided_area: float             # m^2, each polygon counted once
+    reports: list = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- materials
+def _srgb_to_linear(c):
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def image_mean(image):
+    """Mean linear RGB of an image (8-bit sRGB images are linearised per pixel)."""
+    n = image.size[0] * image.size[1]
+    if n == 0:
+        return None
+    px = np.empty(n * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    rgb = px.reshape(n, image.channels)[:, :3].astype(np.float64)
+    if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
+        rgb = _srgb_to_linear(rgb)
+    return rgb.mean(axis=0)
+
+
+def _socket_color(socket, notes):
+    """Linear RGB of a colour input: its value, or what a linked RGB / Image Texture node gives."""
+    if socket.is_linked:
+        node = socket.links[0].from_node
+        if node.type == "TEX_IMAGE" and node.image is not None:
+            mean = image_mean(node.image)
+            if mean is not None:
+                return mean
+        if node.type == "RGB":
+            return np.array(node.outputs[0].default_value[:3], dtype=np.float64)
+        notes.add(f"a '{node.name}' node drives '{socket.name}': its unlinked value is used")
+    return np.array(socket.default_value[:3], dtype=np.float64)
+
+
+def _socket_value(socket, notes):
+    if socket.is_linked:
+        notes.add(f"'{socket.name}' is driven by a node: its unlinked value is used")
+    return float(socket.default_value)
+
+
+def _shader(socket, notes, depth=0):
+    """(reflectance RGB, emitted radiance RGB W/(m^2 sr)) of the shader linked to `socket`."""
+    zero = np.zeros(3)
+    if not socket.is_linked or depth > 16:
+        return zero, zero
+    node = socket.links[0].from_node
+    inp = node.inputs
+    if node.type == "BSDF_PRINCIPLED":
+        rho = _socket_color(inp["Base Color"], notes)
+        rho = rho * (1 - _socket_value(inp["Metallic"], notes)) * (1 - _socket_value(inp["Transmission Weight"], notes))
+        emit = _socket_color(inp["Emission Color"], notes) * _socket_value(inp["Emission Strength"], notes)
+        return rho, emit
+    if node.type == "BSDF_DIFFUSE":
+        return _socket_color(inp["Color"], notes), zero
+    if node.type == "EMISSION":
+        return zero, _socket_color(inp["Color"], notes) * _socket_value(inp["Strength"], notes)
+    if node.type == "ADD_SHADER":
+        (r1, e1), (r2, e2) = _shader(inp[0], notes, depth + 1), _shader(inp[1], notes, depth + 1)
+        return r1 + r2, e1 + e2
+    if node.type == "MIX_SHADER":
+        t = 0.5 if inp[0].is_linked else float(inp[0].default_value)
+        if inp[0].is_linked:
+            notes.add("a Mix Shader factor is driven by a node: 0.5 is used")
+        (r1, e1), (r2, e2) = _shader(inp[1], notes, depth + 1), _shader(inp[2], notes, depth + 1)
+        return (1 - t) * r1 + t * r2, (1 - t) * e1 + t * e2
+    notes.add(f"shader '{node.name}' ({node.type}) is not understood: its viewport colour is used")
+    return None
+
+
+def material_properties(mat, notes):
+    """(reflectance, exitance W/m^2) of a material; `notes` collects approximations made."""
+    if mat is None:
+        return np.array(DEFAULT_REFLECTANCE), np.zeros(3)
+    tree = mat.node_tree
+    out = None
+    if tree is not None:
+        outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
+        out = next((n for n in outputs if n.is_active_output), outputs[0] if outputs else None)
+    found = _shader(out.inputs["Surface"], notes) if out is not None else None
+    if found is None:
+        return np.array(mat.diffuse_color[:3], dtype=np.float64), np.zeros(3)
+    rho, radiance = found
+    return rho, math.pi * radiance
+
+
+# --------------------------------------------------------------------------- lights and world
+def _light_colour(light):
+    c = np.array(light.color[:3], dtype=np.float64) * 2.0 ** light.exposure
+    if light.use_temperature:
+        c = c * np.array(light.temperature_color[:3])
+    return c
+
+
+def _area_polygon(light, matrix):
+    """World corners of an area light, counter-clockwise seen from its emitting side (local -Z)."""
+    sx = light.size
+    sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+    if light.shape in ("DISK", "ELLIPSE"):
+        n = 32   # a 32-gon of the ellipse's area (radii scaled by sqrt(pi/(n/2 sin(2pi/n))))
+        k = math.sqrt(math.pi / (0.5 * n * math.sin(2 * math.pi / n)))
+        t = -2 * math.pi * np.arange(n) / n            # clockwise seen from +Z = CCW seen from -Z
+        local = [(0.5 * sx * k * math.cos(a), 0.5 * sy * k * math.sin(a)) for a in t]
+    else:
+        local = [(-sx / 2, -sy / 2), (-sx / 2, sy / 2), (sx / 2, sy / 2), (sx / 2, -sy / 2)]
+    return np.array([tuple(matrix @ Vector((x, y, 0.0))) for x, y in local])
+
+
+def convert_light(obj, notes):
+    """A core light for a Blender lamp object (None for a lamp that gives no light)."""
+    light = obj.data
+    m = obj.matrix_world
+    power = light.energy * _light_colour(light)
+    if light.type in ("POINT", "SPOT"):
+        if light.shadow_soft_size > 0:
+            notes.add(f"light '{obj.name}': radius {light.shadow_soft_size:.3g} m treated as a point")
+        pos = np.array(m.translation)
+        if light.type == "SPOT":
+            direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
+            return PointLight(pos, power, spot_direction=direction, spot_angle=light.spot_size,
+                              spot_blend=light.spot_blend)
+        return PointLight(pos, power)
+    if light.type == "SUN":
+        direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
+        return SunLight(direction, power)
+    if light.type == "AREA":
+        corners = _area_polygon(light, m)
+        area = 0.5 * np.linalg.norm(np.cross(corners, np.roll(corners, -1, axis=0)).sum(axis=0))
+        if area <= 0:
+            notes.add(f"area light '{obj.name}' has no area: skipped")
+            return None
+        if light.spread < math.pi - 1e-3:
+            notes.add(f"area light '{obj.name}': spread is ignored (full 180 degrees)")
+        exitance = power / area if light.normalize else power
+        return AreaLight(corners, exitance)
+    return None
+
+
+def world_sky(world, notes):
+    """Sky radiance W/(m^2 sr) from the world's Background node (None when black or absent)."""
+    if world is None:
+        return None
+    tree = world.node_tree
+    if tree is None:
+        return Sky(np.array(world.color[:3]))
+    outs = [n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.target in ("ALL", "CYCLES")]
+    out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)
+    if out is None or not out.inputs["Surface"].is_linked:
+        return None
+    node = out.inputs["Surface"].links[0].from_node
+    if node.type != "BACKGROUND":
+        notes.add(f"world shader '{node.name}' is not a Background: the world gives no light")
+        return None
+    radiance = _socket_color(node.inputs["Color"], notes) * _socket_value(node.inputs["Strength"], notes)
+    return Sky(radiance) if radiance.any() else None
+
+
+# --------------------------------------------------------------------------- meshes
+def _mesh_arrays(obj, mesh):
+    def get(coll, attr, n, dtype, width=1):
+        a = np.empty(n * width, dtype=dtype)
+        coll.foreach_get(attr, a)
+        return a.reshape(n, width) if width > 1 else a
+
+    m = np.array(obj.matrix_world)
+    co = get(mesh.vertices, "co", len(mesh.vertices), np.float64, 3)
+    co = co @ m[:3, :3].T + m[:3, 3]
+    npoly, nloop = len(mesh.polygons), len(mesh.loops)
+    corner_vert = get(mesh.loops, "vertex_index", nloop, np.int64)
+    corner_edge = get(mesh.loops, "edge_index", nloop, np.int64)
+    loop_start = get(mesh.polygons, "loop_start", npoly, np.int64)
+    loop_total = get(mesh.polygons, "loop_total", npoly, np.int64)
+    material_index = get(mesh.polygons, "material_index", npoly, np.int64)
+    sharp = np.zeros(len(mesh.edges), dtype=bool)
+    attr = mesh.attributes.get("sharp_edge")
+    if attr is not None and attr.domain == "EDGE" and len(sharp):
+        attr.data.foreach_get("value", sharp)
+    return co, corner_vert, corner_edge, loop_start, loop_total, material_index, sharp
+
+
+def _polygon_geometry(corner_pos, loop_start, loop_total):
+    """Newell normal (unit) and area of every polygon, vectorised over corners."""
+    poly_of = np.repeat(np.arange(len(loop_start)), loop_total)
+    nxt = np.arange(len(corner_pos)) + 1
+    last = loop_start + loop_total - 1
+    nxt[last] = loop_start
+    cross = np.cross(corner_pos, corner_pos[nxt])
+    nvec = np.stack([np.bincount(poly_of, weights=cross[:, k], minlength=len(loop_start)) for k in range(3)], 1)
+    twice = np.linalg.norm(nvec, axis=1)
+    normal = nvec / np.maximum(twice, 1e-300)[:, None]
+    return normal, 0.5 * twice
+
+
+def _core_faces(corner_pos, corner_vert, loop_start, loop_total, normal, ok):
+    """Vertex-index lists for the core and the polygon each comes from. Polygons bent beyond the
+    core's planarity tolerance are split into a triangle fan (one core face per triangle)."""
+    poly_of = np.repeat(np.arange(len(loop_start)), loop_total)
+    centre = np.stack([np.bincount(poly_of, weights=corner_pos[:, k]) for k in range(3)], 1) / loop_total[:, None]
+    dev = np.abs(np.einsum("lk,lk->l", corner_pos - centre[poly_of], normal[poly_of]))
+    lo, hi = corner_pos.min(axis=0), corner_pos.max(axis=0)
+    dev_max = np.maximum.reduceat(dev, loop_start) if len(dev) else dev
+    size = np.maximum.reduceat(np.linalg.norm(corner_pos - centre[poly_of], axis=1), loop_start)
+    bent = (loop_total > 3) & (dev_max > 0.5e-4 * np.maximum(size, 1e-12 * np.linalg.norm(hi - lo)))
+    faces, owner = [], []
+    for p in np.flatnonzero(ok):     # per-polygon loop: a list of index lists is what the core takes
+        idx = corner_vert[loop_start[p]:loop_start[p] + loop_total[p]]
+        if bent[p]:
+            faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+            owner.extend([p] * (len(idx) - 2))
+        else:
+            faces.append(idx)
+            owner.append(p)
+    return faces, np.array(owner, dtype=np.int64)
+
+
+def extract(context, targets, two_sided=True, depsgraph=None):
+    """Build the core Scene from every visible mesh, lamp and the world of `context.scene`.
+
+    targets: original mesh objects to write later (they must be visible). Raises ExtractError."""
+    depsgraph = depsgraph or context.evaluated_depsgraph_get()
+    view_layer = context.view_layer
+    notes = set()
+    reports = []
+    meshes = [o for o in context.scene.objects if o.type == "MESH" and o.visible_get(view_layer=view_layer)]
+    hidden = [o.name for o in targets if o not in meshes]
+    if hidden:
+        raise ExtractError(f"selected mesh(es) not visible: {', '.join(hidden)}")
+    parts, verts, faces, rho, emit, face_poly, face_side = [], [], [], [], [], [], []
+    n_verts = n_polys = 0
+    one_sided_area = 0.0
+    for obj in meshes:
+        ob_eval = obj.evaluated_get(depsgraph)
+        mesh = ob_eval.to_mesh()
+        try:
+            co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(ob_eval, mesh)
+            matches = (len(mesh.polygons) == len(obj.data.polygons) and len(mesh.loops) == len(obj.data.loops))
+            slots = [s.material for s in ob_eval.material_slots]
+            mat_props = [material_properties(m, notes) for m in slots] or [material_properties(None, notes)]
+        finally:
+            ob_eval.to_mesh_clear()
+        corner_pos = co[cvert]
+        normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
+        part = MeshPart(obj, len(lstart), n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
+                        mat_idx, sharp, matches)
+        parts.append(part)
+        if len(lstart) == 0:
+            continue
+        size = float(np.ptp(co, axis=0).max()) if len(co) else 0.0
+        ok = area > DEGENERATE_AREA * max(size, 1e-6) ** 2
+        part.skipped = int((~ok).sum())
+        if part.skipped:
+            reports.append(f"'{obj.name}': skipped {part.skipped} degenerate face(s) (zero area)")
+        mats = np.clip(mat_idx, 0, len(mat_props) - 1)
+        r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
+        e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
+        if any((r >= 1).any() for r, _ in mat_props):
+            notes.add(f"reflectance of a material on '{obj.name}' clipped to {MAX_REFLECTANCE}")
+        polys, gpoly = _core_faces(corner_pos, cvert + n_verts, lstart, ltotal, normal, ok)
+        gpoly = gpoly + n_polys
+        mats_f = mats[gpoly - n_polys]
+        verts.append(co)
+        for side in ((0, 1) if two_sided else (0,)):
+            faces.extend(p if side == 0 else p[::-1] for p in polys)
+            rho.append(r_obj[mats_f])
+            emit.append(e_obj[mats_f])
+            face_poly.append(gpoly)
+            face_side.append(np.full(len(gpoly), side))
+        one_sided_area += float(area[ok].sum())
+        n_verts += len(co)
+        n_polys += len(lstart)
+    if not faces:
+        raise ExtractError("no visible mesh faces to bake")
+    lights = []
+    for obj in context.scene.objects:
+        if obj.type == "LIGHT" and obj.visible_get(view_layer=view_layer):
+            light = convert_light(obj, notes)
+            if light is not None and light.is_nonzero():
+                lights.append(light)
+    sky = world_sky(context.scene.world, notes)
+    if sky is not None:
+        lights.append(sky)
+    scene = Scene(np.concatenate(verts), faces, np.concatenate(rho), np.concatenate(emit), lights)
+    reports.extend(sorted(notes))
+    target_parts = [p for p in parts if p.obj in targets]
+    return Extracted(scene, parts, target_parts, np.concatenate(face_poly), np.concatenate(face_side),
+                     two_sided, one_sided_area, reports)

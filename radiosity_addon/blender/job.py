@@ -1,0 +1,102 @@
+"""One bake: prepare (main thread, reads Blender) -> run (any thread, NumPy only) -> finish (main
+thread, writes Blender). The operator, the command line and the tests all go through here."""
+import time
+import warnings
+
+import numpy as np
+
+from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
+from .extract import ExtractError, extract
+from .write import clear_preview, show_preview, write_result
+
+
+class BakeError(Exception):
+    """A bake that cannot start or did not finish; the message is for the user."""
+
+
+class Job:
+    def __init__(self, extracted, settings):
+        self.extracted = extracted
+        self.attribute_name = settings.attribute_name or "Radiosity"
+        self.smooth_angle = settings.smooth_angle
+        self.preview = settings.preview_material
+        if settings.patch_size > 0:
+            patch_size = settings.patch_size
+        else:   # automatic: `auto_patches` per side over the one-sided area of all visible meshes
+            patch_size = float(np.sqrt(extracted.one_sided_area / max(settings.auto_patches, 1)))
+        self.options = dict(patch_size=patch_size, form_factors=settings.form_factors, solver=settings.solver,
+                            tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair)
+        self.result = None
+        self.warnings = []
+        self.seconds = 0.0
+
+    def run(self, progress=None):
+        """Run the core bake. progress(fraction, message) -> False cancels. Raises BakeError."""
+        t = time.perf_counter()
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", RadiosityWarning)
+                self.result = bake(self.extracted.scene, progress=progress, **self.options)
+            self.warnings = [str(w.message) for w in caught if issubclass(w.category, RadiosityWarning)]
+        except Cancelled:
+            raise
+        except SceneTooLarge as exc:
+            raise BakeError(f"Scene too large: {exc}. Increase Patch Size or lower Target Patches") from None
+        except RadiosityError as exc:
+            raise BakeError(f"Bake failed: {exc}") from None
+        self.seconds = time.perf_counter() - t
+        return self.result
+
+    def finish(self, context):
+        """Write the attributes and statistics; returns a one-line summary."""
+        ex, r = self.extracted, self.result
+        for part in ex.targets:
+            try:
+                changed = part.matches_original and len(part.obj.data.loops) != len(part.corner_vert)
+            except ReferenceError:
+                raise BakeError("a baked object was deleted during the bake; nothing was written") from None
+            if changed:
+                raise BakeError(f"'{part.obj.name}' changed during the bake; nothing was written")
+        written = write_result(r, ex, self.attribute_name, self.smooth_angle)
+        if self.preview:
+            show_preview(context, self.attribute_name, ex.two_sided)
+        else:
+            clear_preview(context)
+        s = r.stats
+        shared = len(ex.targets) - len(written)
+        summary = (f"Baked {len(written)} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
+                   f"{s['iterations']} iterations, residual {s['residual']:.1e}"
+                   + ("" if s["converged"] else " (NOT converged)")
+            + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else ""))
+        rs = context.scene.radiosity
+        rs["_last_patches"] = int(s["n_patches"])
+        rs["_last_seconds"] = float(self.seconds)
+        rs["_last_iterations"] = int(s["iterations"])
+        rs["_last_residual"] = float(s["residual"])
+        rs["_last_converged"] = bool(s["converged"])
+        rs["_last_summary"] = summary
+        return summary
+
+
+def prepare(context, objects=None):
+    """A Job for `objects` (default: the selected objects) with the scene's settings. Raises BakeError
+    with a message for the user when the selection or the scene cannot be baked."""
+    settings = context.scene.radiosity
+    selected = list(context.selected_objects if objects is None else objects)
+    if not selected:
+        raise BakeError("Nothing selected: select the mesh objects to bake")
+    targets = [o for o in selected if o.type == "MESH"]
+    if not targets:
+        names = ", ".join(f"'{o.name}' ({o.type.lower()})" for o in selected[:5])
+        raise BakeError(f"No mesh in the selection ({names}): only meshes can be baked")
+    if settings.output != "COLOR_ATTRIBUTE":
+        raise BakeError(f"Output {settings.output!r} is not supported yet")
+    try:
+        extracted = extract(context, targets, two_sided=settings.two_sided)
+    except ExtractError as exc:
+        raise BakeError(str(exc)) from None
+    except RadiosityError as exc:       # InvalidScene from the core's validation
+        raise BakeError(f"Cannot bake this scene: {exc}") from None
+    if not extracted.scene.has_light():
+        raise BakeError("No light: add a lamp, an emissive material or a world background colour")
+    return Job(extracted, settings)

@@ -1,0 +1,157 @@
+"""bpy.ops.radiosity.bake(): bake the selected meshes (every visible mesh takes part in the light
+transport). In background mode, or when called without a window, it runs synchronously and prints
+progress; interactively it runs the NumPy bake in a worker thread and stays modal: the status bar
+shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end)."""
+import threading
+import time
+
+import bpy
+
+from ..core import Cancelled
+from .job import BakeError, prepare
+from .write import clear_preview
+
+
+#: events that reach the viewport during an interactive bake (everything else is held back)
+NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "MOUSEMOVE", "INBETWEEN_MOUSEMOVE",
+              "TRACKPADPAN", "TRACKPADZOOM", "MOUSEROTATE", "NDOF_MOTION", "WINDOW_DEACTIVATE"}
+
+
+class _PrintProgress:
+    """Background-mode progress: one line per stage, at most one per second within a stage."""
+
+    def __init__(self):
+        self.last, self.stage = 0.0, None
+
+    def __call__(self, fraction, message):
+        stage = message.split(" (")[0]
+        now = time.monotonic()
+        if stage != self.stage or now - self.last > 1.0:
+            print(f"radiosity: {fraction * 100:5.1f}%  {message}", flush=True)
+            self.last, self.stage = now, stage
+
+
+class RADIOSITY_OT_bake(bpy.types.Operator):
+    """Bake radiosity into a colour attribute on the selected meshes"""
+    bl_idname = "radiosity.bake"
+    bl_label = "Bake Radiosity"
+    bl_options = {"REGISTER", "UNDO"}
+
+    _timer = None
+    _thread = None
+
+    def _fail(self, context, message):
+        """Report a bake that did not happen; the message is kept for the panel and the CLI."""
+        self.report({"WARNING"}, message)
+        context.scene.radiosity["_last_error"] = message
+        return {"CANCELLED"}
+
+    def _prepare(self, context):
+        try:
+            return prepare(context)
+        except BakeError as exc:
+            self._fail(context, str(exc))
+            return None
+
+    def _finish(self, context, job):
+        for text in job.extracted.reports + job.warnings:
+            self.report({"WARNING"}, text)
+        try:
+            summary = job.finish(context)
+        except BakeError as exc:
+            return self._fail(context, str(exc))
+        context.scene.radiosity["_last_error"] = ""
+        self.report({"INFO"}, summary)
+        return {"FINISHED"}
+
+    def execute(self, context):
+        job = self._prepare(context)
+        if job is None:
+            return {"CANCELLED"}
+        try:
+            job.run(_PrintProgress() if bpy.app.background else None)
+        except Cancelled as exc:
+            return self._fail(context, f"Bake cancelled ({exc}); nothing was changed")
+        except BakeError as exc:
+            return self._fail(context, str(exc))
+        return self._finish(context, job)
+
+    # ------------------------------------------------------------------ interactive, modal
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        job = self._prepare(context)
+        if job is None:
+            return {"CANCELLED"}
+        self._job = job
+        self._state = {"fraction": 0.0, "message": "starting", "cancel": False, "error": None}
+
+        def progress(fraction, message):
+            self._state["fraction"], self._state["message"] = fraction, message
+            return not self._state["cancel"]
+
+        def work():
+            try:
+                job.run(progress)
+            except Exception as exc:      # reported on the main thread (Cancelled, BakeError, bugs)
+                self._state["error"] = exc
+
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        self._thread = threading.Thread(target=work, daemon=True)
+        self._thread.start()
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._state["cancel"] = True
+        if event.type != "TIMER":
+            # view navigation passes; edits are blocked while the bake reads the extracted scene
+            return {"PASS_THROUGH"} if event.type in NAVIGATION else {"RUNNING_MODAL"}
+        s = self._state
+        context.window_manager.progress_update(int(100 * s["fraction"]))
+        context.workspace.status_text_set(
+            f"Radiosity {100 * s['fraction']:.0f}%: {s['message']}  (Esc to cancel)")
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        self._end(context)
+        err = s["error"]
+        if isinstance(err, Cancelled) or (err is None and s["cancel"]):
+            return self._fail(context, "Bake cancelled; nothing was changed")
+        if isinstance(err, BakeError):
+            return self._fail(context, str(err))
+        if err is not None:
+            return self._fail(context, f"Bake failed: {type(err).__name__}: {err}")
+        return self._finish(context, self._job)
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+
+
+class RADIOSITY_OT_clear_preview(bpy.types.Operator):
+    """Remove the radiosity preview (material override and vertex-colour shading)"""
+    bl_idname = "radiosity.clear_preview"
+    bl_label = "Clear Preview"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        clear_preview(context)
+        return {"FINISHED"}
+
+
+CLASSES = (RADIOSITY_OT_bake, RADIOSITY_OT_clear_preview)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,70 @@
+"""3D viewport sidebar (N panel) tab "Radiosity": settings, presets, Bake button, last bake stats."""
+import bpy
+
+
+class RADIOSITY_PT_bake(bpy.types.Panel):
+    bl_label = "Radiosity"
+    bl_idname = "RADIOSITY_PT_bake"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Radiosity"
+
+    def draw(self, context):
+        rs = context.scene.radiosity
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(rs, "quality", expand=True)
+        col = layout.column()
+        col.prop(rs, "patch_size")
+        sub = col.column()
+        sub.enabled = rs.patch_size == 0
+        sub.prop(rs, "auto_patches")
+        col.prop(rs, "form_factors")
+        col.prop(rs, "solver")
+        col.prop(rs, "tolerance")
+        if rs.form_factors == "raycast":
+            col.prop(rs, "rays_per_pair")
+        col.prop(rs, "two_sided")
+        col.prop(rs, "smooth_angle")
+        col.prop(rs, "output")
+        col.prop(rs, "attribute_name")
+        col.prop(rs, "preview_material")
+        row = layout.row(align=True)
+        row.scale_y = 1.5
+        row.operator("radiosity.bake", icon="LIGHT_SUN")
+        layout.operator("radiosity.clear_preview", icon="X")
+
+
+class RADIOSITY_PT_stats(bpy.types.Panel):
+    bl_label = "Last Bake"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Radiosity"
+    bl_parent_id = "RADIOSITY_PT_bake"
+
+    def draw(self, context):
+        rs = context.scene.radiosity
+        col = self.layout.column(align=True)
+        if rs.last_error:
+            col.label(text=rs.last_error, icon="ERROR")
+        if not rs.last_summary:
+            col.label(text="Not baked yet")
+            return
+        col.label(text=f"Patches: {rs.last_patches}")
+        col.label(text=f"Time: {rs.last_seconds:.2f} s")
+        col.label(text=f"Iterations: {rs.last_iterations}, residual {rs.last_residual:.1e}")
+        col.label(text="Converged" if rs.last_converged else "NOT converged", icon="CHECKMARK" if rs.last_converged else "ERROR")
+
+
+CLASSES = (RADIOSITY_PT_bake, RADIOSITY_PT_stats)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

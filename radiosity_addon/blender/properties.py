@@ -1,0 +1,89 @@
+"""Bake settings stored on each scene as `bpy.types.Scene.radiosity`, plus the last bake's statistics
+(read-only in the UI; written by job.py through ID properties)."""
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+
+FORM_FACTORS = [
+    ("raycast", "Ray Cast", "Exact unoccluded form factors with ray-traced visibility (recommended)"),
+    ("analytic", "Analytic", "Exact contour integrals; visibility only for closed-form safe scenes"),
+    ("hemicube", "Hemicube", "Classic hemicube rasterisation (fast, aliases on small patches)"),
+    ("montecarlo", "Monte Carlo", "Random rays from each patch (noisy, unbiased)"),
+]
+SOLVERS = [
+    ("gauss_seidel", "Gauss-Seidel", "Iterative, in place; good default"),
+    ("jacobi", "Jacobi", "Iterative, simplest"),
+    ("southwell", "Progressive (Southwell)", "Progressive refinement: shoots the brightest patch first"),
+    ("conjugate_gradient", "Conjugate Gradient", "Krylov solver on the symmetrised system"),
+    ("direct", "Direct", "Dense LU solve; exact, memory heavy"),
+]
+#: quality preset -> (target patches per side when patch_size is 0, form_factors, solver, tolerance, rays)
+PRESETS = {
+    "PREVIEW": (400, "raycast", "gauss_seidel", 1e-3, 1),
+    "FINAL": (1500, "raycast", "gauss_seidel", 1e-5, 4),
+}
+
+
+def _apply_preset(self, _context):
+    if self.quality in PRESETS:
+        self.auto_patches, self.form_factors, self.solver, self.tolerance, self.rays_per_pair = \
+            PRESETS[self.quality]
+
+
+def _stat(key, default):
+    return lambda self: self.get(key, default)
+
+
+class RadiositySettings(bpy.types.PropertyGroup):
+    quality: EnumProperty(
+        name="Quality", items=[("PREVIEW", "Preview", "Coarse patches, loose tolerance: seconds"),
+                               ("FINAL", "Final", "Fine patches, tight tolerance, 4 rays per pair"),
+                               ("CUSTOM", "Custom", "Keep the settings below as they are")],
+        default="PREVIEW", update=_apply_preset)
+    patch_size: FloatProperty(
+        name="Patch Size", description="Longest patch edge in metres (0 = automatic from Target Patches)",
+        default=0.0, min=0.0, soft_max=10.0, subtype="DISTANCE", unit="LENGTH", precision=3)
+    auto_patches: IntProperty(
+        name="Target Patches", description="With automatic patch size: about this many patches per side "
+        "over all visible meshes (two-sided bakes use twice as many)", default=400, min=1, soft_max=5000)
+    form_factors: EnumProperty(name="Form Factors", items=FORM_FACTORS, default="raycast")
+    solver: EnumProperty(name="Solver", items=SOLVERS, default="gauss_seidel")
+    tolerance: FloatProperty(name="Tolerance", description="Relative residual at which the solver stops",
+                             default=1e-3, min=1e-8, max=0.5, precision=6)
+    rays_per_pair: IntProperty(name="Rays per Pair", description="Visibility rays per patch pair (Ray Cast)",
+                               default=1, min=1, max=64)
+    two_sided: BoolProperty(
+        name="Two-Sided", default=True,
+        description="Light both sides of every face, as Cycles does (costs about 4x the time). Off: only "
+                    "the side the normal points to receives and emits light")
+    smooth_angle: FloatProperty(
+        name="Smooth Angle", description="Values are averaged across an edge only if the faces meet at less "
+        "than this angle (and the edge is not marked sharp and the material is the same)",
+        default=0.5236, min=0.0, max=3.1416, subtype="ANGLE")
+    output: EnumProperty(name="Output", items=[
+        ("COLOR_ATTRIBUTE", "Color Attribute", "Face-corner FLOAT_COLOR attribute holding radiance B/pi")],
+        default="COLOR_ATTRIBUTE")
+    attribute_name: StringProperty(name="Attribute", default="Radiosity",
+                                   description="Name of the colour attribute written on each baked mesh")
+    preview_material: BoolProperty(
+        name="Preview", default=True,
+        description="After baking, show the result: view-layer material override with an Emission shader "
+                    "reading the attribute (renders exactly the baked radiance) and vertex-colour solid shading")
+
+    # last bake, read-only (no setter); job.py writes the underlying ID properties
+    last_patches: IntProperty(name="Patches", get=_stat("_last_patches", 0))
+    last_seconds: FloatProperty(name="Time (s)", get=_stat("_last_seconds", 0.0), precision=2)
+    last_iterations: IntProperty(name="Iterations", get=_stat("_last_iterations", 0))
+    last_residual: FloatProperty(name="Residual", get=_stat("_last_residual", 0.0), precision=6)
+    last_converged: BoolProperty(name="Converged", get=_stat("_last_converged", False))
+    last_summary: StringProperty(name="Last Bake", get=_stat("_last_summary", ""))
+    last_error: StringProperty(name="Last Problem", get=_stat("_last_error", ""))
+
+
+def register():
+    bpy.utils.register_class(RadiositySettings)
+    bpy.types.Scene.radiosity = bpy.props.PointerProperty(type=RadiositySettings)
+
+
+def unregister():
+    del bpy.types.Scene.radiosity
+    bpy.utils.unregister_class(RadiositySettings)

@@ -1,0 +1,216 @@
+"""Core Result -> colour attributes on the baked meshes, and the optional preview.
+
+Every attribute is FLOAT_COLOR in the CORNER domain and holds exitant radiance B/pi in
+W/(m^2 sr) (linear RGB, alpha 1), i.e. what Cycles shows for that surface. A corner takes the value of
+the patch of its face nearest to it; corners meeting at a vertex are then averaged (weighted by face
+area) across every edge that is smooth: not marked sharp, same material, same baked side, and faces
+meeting at less than `smooth_angle`. Elsewhere the values jump, as the light does.
+
+Two-sided bakes (see docs/blender.md) write `name` = per face the brighter of its two sides, plus
+`name_front` (the side the normal points to) and `name_back`; the preview material shows front or back
+as the camera sees them (Geometry > Backfacing).
+"""
+import bpy
+import numpy as np
+
+PREVIEW_MATERIAL = "Radiosity Preview"
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
+
+def _key_index(keys):
+    """Sort patches by key; return order, the sorted keys, and a lookup (first, count) per key."""
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    return order, sorted_keys
+
+
+def _corner_values(part, side, values, patch_poly, patch_side, centroid):
+    """(L,3) value per corner of `part`: the nearest patch of its polygon on the chosen side."""
+    P = part.n_polys
+    gpoly = np.arange(P) + part.poly_offset
+    keys = patch_poly * 2 + patch_side
+    order, skeys = _key_index(keys)
+    want = gpoly * 2 + side
+    first = np.searchsorted(skeys, want, side="left")
+    count = np.searchsorted(skeys, want, side="right") - first
+    poly_of = np.repeat(np.arange(P), part.loop_total)
+    out = np.zeros((len(poly_of), 3))
+    single = count[poly_of] == 1
+    out[single] = values[order[first[poly_of[single]]]]
+    for p in np.flatnonzero(count > 1):     # faces split into several patches: nearest one per corner
+        cand = order[first[p]:first[p] + count[p]]
+        s, t = part.loop_start[p], part.loop_total[p]
+        d = ((part.corner_pos[s:s + t, None, :] - centroid[None, cand, :]) ** 2).sum(axis=2)
+        out[s:s + t] = values[cand[d.argmin(axis=1)]]
+    return out, count[poly_of] > 0
+
+
+def _smooth(part, side, vals, smooth_angle):
+    """Average corner values at shared vertices across smooth edges (see module docstring)."""
+    L = len(part.corner_vert)
+    if L == 0:
+        return vals
+    poly_of = np.repeat(np.arange(part.n_polys), part.loop_total)
+    nxt = np.arange(L) + 1
+    nxt[part.loop_start + part.loop_total - 1] = part.loop_start
+    order = np.argsort(part.corner_edge, kind="stable")
+    e_sorted = part.corner_edge[order]
+    first = order[np.searchsorted(e_sorted, part.corner_edge)]   # first loop using the same edge
+    a, b = np.arange(L), first
+    pa, pb = poly_of[a], poly_of[b]
+    n = part.poly_normal
+    ok = ((pa != pb) & ~part.sharp_edge[part.corner_edge] & (part.material_index[pa] == part.material_index[pb])
+          & (side[pa] == side[pb]) & (np.einsum("ij,ij->i", n[pa], n[pb]) > np.cos(smooth_angle)))
+    a, b = a[ok], b[ok]
+    # corner of loop b at the vertex of loop a, and at the vertex of nxt[a]
+    b_at_a = np.where(part.corner_vert[b] == part.corner_vert[a], b, nxt[b])
+    b_at_na = np.where(b_at_a == b, nxt[b], b)
+    i = np.concatenate([a, nxt[a]])
+    j = np.concatenate([b_at_a, b_at_na])
+    label = np.arange(L)
+    while True:                               # connected components by min-label propagation
+        m = np.minimum(label[i], label[j])
+        new = label.copy()
+        np.minimum.at(new, i, m)
+        np.minimum.at(new, j, m)
+        new = new[new]
+        if np.array_equal(new, label):
+            break
+        label = new
+    w = part.poly_area[poly_of]
+    sums = np.stack([np.bincount(label, weights=vals[:, k] * w, minlength=L) for k in range(3)], 1)
+    wsum = np.bincount(label, weights=w, minlength=L)
+    return sums[label] / np.maximum(wsum[label], 1e-300)[:, None]
+
+
+def _set_attribute(mesh, name, rgb):
+    attr = mesh.color_attributes.get(name)
+    if attr is not None and (attr.data_type != "FLOAT_COLOR" or attr.domain != "CORNER"):
+        mesh.color_attributes.remove(attr)
+        attr = None
+    if attr is None:
+        mesh.color_attributes.new(name, "FLOAT_COLOR", "CORNER")
+        attr = mesh.color_attributes[name]
+    rgba = np.ones((len(rgb), 4), dtype=np.float32)
+    rgba[:, :3] = rgb
+    attr.data.foreach_set("color", rgba.ravel())
+    return attr
+
+
+def _nearest_patch_values(part, patch_idx, values, centroid, normal):
+    """For meshes whose modifiers change topology: each corner of the original mesh takes the value of
+    the nearest patch (among `patch_idx`) whose normal is within 60 degrees of the face's."""
+    from mathutils import kdtree
+    mesh = part.obj.data
+    m = np.array(part.obj.matrix_world)
+    co = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+    cv = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", cv)
+    pn = np.empty(len(mesh.polygons) * 3)
+    mesh.polygons.foreach_get("normal", pn)
+    pn = pn.reshape(-1, 3) @ np.linalg.inv(m[:3, :3])
+    pn /= np.maximum(np.linalg.norm(pn, axis=1), 1e-300)[:, None]
+    lt = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_total", lt)
+    corner_n = np.repeat(pn, lt, axis=0)
+    tree = kdtree.KDTree(len(patch_idx))
+    for k, p in enumerate(patch_idx):
+        tree.insert(centroid[p], k)
+    tree.balance()
+    out = np.zeros((len(cv), 3))
+    for c in range(len(cv)):                  # per corner: kd-tree queries are per point
+        found = tree.find_n(co[cv[c]], 8)
+        best = next((i for _, i, _ in found if abs(normal[patch_idx[i]] @ corner_n[c]) > 0.5), found[0][1])
+        out[c] = values[patch_idx[best]]
+    return out
+
+
+def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
+    """Write the attributes on every target mesh; returns the list of written object names."""
+    patches = result.patches
+    values = result.radiosity / np.pi
+    patch_poly = extracted.face_poly[patches.face]
+    patch_side = extracted.face_side[patches.face]
+    n_poly = max(p.poly_offset + p.n_polys for p in extracted.parts)
+    key = patch_poly * 2 + patch_side
+    w = patches.area
+    lum = np.bincount(key, weights=(values @ LUMINANCE) * w, minlength=2 * n_poly)
+    area = np.bincount(key, weights=w, minlength=2 * n_poly)
+    mean = (lum / np.maximum(area, 1e-300)).reshape(n_poly, 2)
+    brighter = (mean[:, 1] > mean[:, 0] * (1 + 1e-9)).astype(np.int64)
+    written, meshes = [], set()
+    for part in extracted.targets:
+        mesh = part.obj.data
+        if mesh.name_full in meshes:      # linked duplicates: one attribute per mesh, the first wins
+            continue
+        meshes.add(mesh.name_full)
+        sl = slice(part.poly_offset, part.poly_offset + part.n_polys)
+        sides = [("", brighter[sl])]
+        if extracted.two_sided:
+            sides += [("_front", np.zeros(part.n_polys, np.int64)), ("_back", np.ones(part.n_polys, np.int64))]
+        for suffix, side in sides:
+            if part.matches_original:
+                vals, _ = _corner_values(part, side, values, patch_poly, patch_side, patches.centroid)
+                vals = _smooth(part, side, vals, smooth_angle)
+            else:
+                own = (patch_poly >= part.poly_offset) & (patch_poly < part.poly_offset + part.n_polys)
+                chosen = side[np.clip(patch_poly - part.poly_offset, 0, part.n_polys - 1)] == patch_side
+                vals = _nearest_patch_values(part, np.flatnonzero(own & chosen), values, patches.centroid,
+                                             patches.normal)
+            _set_attribute(mesh, name + suffix, vals)
+        mesh.color_attributes.active_color_name = name
+        mesh.color_attributes.render_color_index = mesh.color_attributes.find(name)
+        mesh.update()
+        written.append(part.obj.name)
+    return written
+
+
+# --------------------------------------------------------------------------- preview
+def preview_material(name="Radiosity", two_sided=True):
+    """Emission (strength 1) of the baked attribute: renders exactly the baked radiance B/pi."""
+    mat = bpy.data.materials.get(PREVIEW_MATERIAL) or bpy.data.materials.new(PREVIEW_MATERIAL)
+    tree = mat.node_tree
+    tree.nodes.clear()
+    out = tree.nodes.new("ShaderNodeOutputMaterial")
+    emit = tree.nodes.new("ShaderNodeEmission")
+    emit.inputs["Strength"].default_value = 1.0
+    tree.links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    if two_sided:
+        front, back = tree.nodes.new("ShaderNodeVertexColor"), tree.nodes.new("ShaderNodeVertexColor")
+        front.layer_name, back.layer_name = name + "_front", name + "_back"
+        geo = tree.nodes.new("ShaderNodeNewGeometry")
+        mix = tree.nodes.new("ShaderNodeMix")
+        mix.data_type = "RGBA"
+        tree.links.new(geo.outputs["Backfacing"], mix.inputs["Factor"])
+        tree.links.new(front.outputs["Color"], mix.inputs["A"])
+        tree.links.new(back.outputs["Color"], mix.inputs["B"])
+        tree.links.new(mix.outputs["Result"], emit.inputs["Color"])
+    else:
+        col = tree.nodes.new("ShaderNodeVertexColor")
+        col.layer_name = name
+        tree.links.new(col.outputs["Color"], emit.inputs["Color"])
+    return mat
+
+
+def show_preview(context, name="Radiosity", two_sided=True):
+    """View-layer material override with the preview material; solid viewports show the attribute."""
+    context.view_layer.material_override = preview_material(name, two_sided)
+    for area in getattr(context.screen, "areas", ()) if context.screen else ():
+        for space in area.spaces:
+            if space.type == "VIEW_3D":
+                space.shading.type = "SOLID"
+                space.shading.color_type = "VERTEX"
+                space.shading.light = "FLAT"
+
+
+def clear_preview(context):
+    vl = context.view_layer
+    if vl.material_override is not None and vl.material_override.name == PREVIEW_MATERIAL:
+        vl.material_override = None
+    for area in getattr(context.screen, "areas", ()) if context.screen else ():
+        for space in area.spaces:
+            if space.type == "VIEW_3D":
+                space.shading.color_type = "MATERIAL"
+                space.shading.light = "STUDIO"
