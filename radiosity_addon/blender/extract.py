@@ -14,6 +14,7 @@ Two-sided mode passes every face twice (as is and reversed; the core keeps coinc
 faces apart) and emitters emit from both sides, as in Cycles.
 """
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import bpy
@@ -135,7 +136,9 @@ def material_properties(mat, notes):
     """(reflectance, exitance W/m^2) of a material; `notes` collects approximations made."""
     if mat is None:
         return np.array(DEFAULT_REFLECTANCE), np.zeros(3)
-    tree = mat.node_tree
+    with warnings.catch_warnings():      # Material.use_nodes is deprecated in 5.0 but still honoured
+        warnings.simplefilter("ignore", DeprecationWarning)
+        tree = mat.node_tree if mat.use_nodes else None
     out = None
     if tree is not None:
         outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]

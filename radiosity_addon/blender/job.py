@@ -6,6 +6,7 @@ import warnings
 import numpy as np
 
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
+from ..core.transport import check_memory
 from .extract import ExtractError, extract
 from .write import clear_preview, show_preview, write_result
 
@@ -78,6 +79,15 @@ class Job:
         return summary
 
 
+def _check_size(context, settings):
+    """Refuse huge scenes before converting them: every face is at least one patch (twice when
+    two-sided) and the core's dense matrix needs memory for patches^2 (raises SceneTooLarge)."""
+    depsgraph = context.evaluated_depsgraph_get()
+    n = sum(len(o.evaluated_get(depsgraph).data.polygons) for o in context.scene.objects
+            if o.type == "MESH" and o.visible_get(view_layer=context.view_layer))
+    check_memory(n * (2 if settings.two_sided else 1), settings.solver)
+
+
 def prepare(context, objects=None):
     """A Job for `objects` (default: the selected objects) with the scene's settings. Raises BakeError
     with a message for the user when the selection or the scene cannot be baked."""
@@ -92,9 +102,12 @@ def prepare(context, objects=None):
     if settings.output != "COLOR_ATTRIBUTE":
         raise BakeError(f"Output {settings.output!r} is not supported yet")
     try:
+        _check_size(context, settings)
         extracted = extract(context, targets, two_sided=settings.two_sided)
     except ExtractError as exc:
         raise BakeError(str(exc)) from None
+    except SceneTooLarge as exc:
+        raise BakeError(f"Scene too large: {exc}") from None
     except RadiosityError as exc:       # InvalidScene from the core's validation
         raise BakeError(f"Cannot bake this scene: {exc}") from None
     if not extracted.scene.has_light():

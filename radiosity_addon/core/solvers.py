@@ -88,8 +88,10 @@ class _Monitor:
         info = self.info
         info.iterations, info.residual = k, res
         info.history.append((k, res, time.perf_counter() - self.t0))
-        if not np.isfinite(res) or (self.first is not None and res > 1e3 * max(self.first, 1e-300)
-                                    and res > 1e3 * self.best):
+        growing = self.first is not None and (
+            (res > 1e3 * max(self.first, 1e-300) and res > 1e3 * self.best)
+            or (self.steps + 1 - self.best_step >= STALL_STEPS and res > 2 * self.best))
+        if not np.isfinite(res) or growing:
             rate = _rate(info.history)
             raise SolverDiverged(
                 f"{info.solver} diverged: residual grew to {res:.3g} after {k} iterations (about "

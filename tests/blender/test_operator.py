@@ -168,3 +168,12 @@ def test_undo_restores_the_mesh(addon):
         assert bpy.context.view_layer.material_override is None
         assert bpy.ops.ed.redo() == {"FINISHED"}
         assert "Radiosity" in bpy.data.objects["Plane"].data.color_attributes
+
+
+def test_huge_scene_refused_before_converting(addon):
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=1000, y_subdivisions=1000, size=10)   # ~1M faces
+    _sun(1.0)
+    select_only(bpy.data.objects["Grid"])
+    with pytest.raises(BakeError, match="too large"):
+        prepare(bpy.context)
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}

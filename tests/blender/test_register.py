@@ -22,3 +22,42 @@ def test_quality_presets_set_settings(addon):
     assert abs(addon.tolerance - 1e-5) < 1e-9
     addon.quality = "PREVIEW"
     assert addon.auto_patches == 400 and addon.rays_per_pair == 1
+
+
+class _Layout:
+    """Stands in for UILayout (headless bpy cannot draw): checks every property the panels show."""
+
+    def __init__(self):
+        self.props, self.operators = [], []
+
+    def __getattr__(self, name):            # use_property_split, scale_y, enabled ... are plain attributes
+        if name in ("row", "column", "box"):
+            return lambda *a, **k: self
+        raise AttributeError(name)
+
+    def prop(self, data, name, **kwargs):
+        assert name in data.bl_rna.properties, name
+        self.props.append(name)
+
+    def operator(self, idname, **kwargs):
+        module, op = idname.split(".")
+        assert hasattr(getattr(bpy.ops, module), op), idname
+        self.operators.append(idname)
+
+    def label(self, **kwargs):
+        pass
+
+
+def test_panels_draw(addon):
+    from radiosity_addon.blender import panels
+
+    for cls in (panels.RADIOSITY_PT_bake, panels.RADIOSITY_PT_stats):
+        fake = type("P", (), {"layout": _Layout()})()
+        cls.draw(fake, bpy.context)
+    addon["_last_summary"] = "x"
+    fake = type("P", (), {"layout": _Layout()})()
+    panels.RADIOSITY_PT_stats.draw(fake, bpy.context)
+    layout = _Layout()
+    panels.RADIOSITY_PT_bake.draw(type("P", (), {"layout": layout})(), bpy.context)
+    assert {"patch_size", "form_factors", "solver", "two_sided", "attribute_name"} <= set(layout.props)
+    assert "radiosity.bake" in layout.operators

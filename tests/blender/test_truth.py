@@ -77,3 +77,24 @@ def test_emissive_square_facing_receiver(addon):
     got = face_mean(receiver, attribute(receiver))[:3]
     np.testing.assert_allclose(got, rho * 0.199825 * S, rtol=0.02)
     np.testing.assert_allclose(attribute(emitter)[:, :3], S, rtol=1e-6)
+
+
+def test_emitter_back_side_emits_when_two_sided(addon):
+    """Cycles emits from both sides: an emitter facing away from the receiver still lights it.
+    Principled emission (black base): radiance S * colour."""
+    rho, S = 0.5, 4.0
+    mat = bpy.data.materials.new("principled light")
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0, 0, 0, 1)
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.5, 0.25, 1)
+    bsdf.inputs["Emission Strength"].default_value = S
+    emitter = grid("Emitter", 1.0, 0, location=(0, 0, 1), material=mat)          # faces +Z, away
+    receiver = grid("Receiver", 1.0, 15, material=diffuse_material("grey", (rho, rho, rho)))
+    addon.patch_size = 1 / 16
+    select_only(receiver)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    got = face_mean(receiver, attribute(receiver))[:3]
+    np.testing.assert_allclose(got, rho * 0.199825 * S * np.array([1.0, 0.5, 0.25]), rtol=0.02)
+    addon.two_sided = False
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}          # one-sided: only the front (+Z) emits
+    assert attribute(receiver)[:, :3].max() < 1e-9
