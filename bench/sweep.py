@@ -55,6 +55,7 @@ def closed_form_configs(long):
 
 
 CORNELL_PATCH_SIZE = 0.048      # 1,377 patches: every method runs in seconds
+MC_SEEDS = (0, 1, 2)
 
 
 def cornell_configs(long):
@@ -163,22 +164,29 @@ def cornell_reference(long):
 
 
 def run_cornell(long, fine, fine_means):
+    """Each method at CORNELL_PATCH_SIZE. Monte Carlo is noisy (the light covers few patches), so its
+    errors are the rms over MC_SEEDS seeds and its time the mean."""
     scene, groups = cornell()
     light = set(groups["light"].tolist())
     rows = []
     for method, label, kw in cornell_configs(long):
-        res, sec, warns = quiet_bake(scene, solver="gauss_seidel", **kw)
-        means = surface_means(res.face_radiosity / np.pi, scene, groups)
-        c_rms, c_max = means_error(means)
-        f_rms, f_max = means_error(means, fine_means)
-        rows.append(dict(method=method, label=label, n_patches=res.stats["n_patches"], seconds=sec,
-                         ff_seconds=res.stats["timings"]["form_factors"], rays=res.stats["rays"],
-                         err_cycles_rms=c_rms, err_cycles_max=c_max, err_fine_rms=f_rms, err_fine_max=f_max,
-                         field_error=field_error(res, fine, light), row_sum_raw_max=res.stats["ff_row_sum_raw_max"],
+        seeds = MC_SEEDS if kw["form_factors"] == "montecarlo" else (0,)
+        acc = []
+        for seed in seeds:
+            res, sec, warns = quiet_bake(scene, solver="gauss_seidel", seed=seed, **kw)
+            means = surface_means(res.face_radiosity / np.pi, scene, groups)
+            acc.append((sec, *means_error(means), *means_error(means, fine_means), field_error(res, fine, light)))
+        a = np.array(acc)
+        rms = lambda col: float(np.sqrt((a[:, col] ** 2).mean()))
+        rows.append(dict(method=method, label=label, n_patches=res.stats["n_patches"], seconds=float(a[:, 0].mean()),
+                         ff_seconds=res.stats["timings"]["form_factors"], rays=res.stats["rays"], seeds=len(seeds),
+                         err_cycles_rms=rms(1), err_cycles_max=float(a[:, 2].max()), err_fine_rms=rms(3),
+                         err_fine_max=float(a[:, 4].max()), field_error=rms(5),
+                         row_sum_raw_max=res.stats["ff_row_sum_raw_max"],
                          iterations=res.stats["iterations"], warnings=" | ".join(w[:80] for w in warns)))
         r = rows[-1]
-        log(f"  cornell {method:<10} {label:<12} {sec:7.2f} s  vs Cycles {c_rms * 100:6.2f}%  vs fine "
-            f"{f_rms * 100:6.2f}%  field {r['field_error'] * 100:6.2f}%")
+        log(f"  cornell {method:<10} {label:<12} {r['seconds']:7.2f} s  vs Cycles {r['err_cycles_rms'] * 100:6.2f}%  "
+            f"vs fine {r['err_fine_rms'] * 100:6.2f}%  field {r['field_error'] * 100:6.2f}%  ({len(seeds)} seeds)")
     return rows
 
 
@@ -253,6 +261,7 @@ def run_elements(long, fine, fine_means):
     for refine, kwfn in REFINEMENTS.items():
         for mlabel, mkw in ELEMENT_METHODS:
             for ps in sizes:
+                # one seed here (the Cornell section measures Monte Carlo's seed-to-seed spread)
                 res, sec, _ = quiet_bake(scene, solver="gauss_seidel", **{**mkw, **kwfn(ps)})
                 means = surface_means(res.face_radiosity / np.pi, scene, groups)
                 c_rms, c_max = means_error(means)
@@ -289,8 +298,9 @@ def charts(data):
             if sec == "closed":
                 rows = [r for r in rows if r["case"] == which]
                 ykey = "rel_error"
-                title = {"parallel": "parallel unit squares, gap 1\nF = 0.199825",
-                         "perpendicular": "perpendicular squares, shared edge\nF = 0.200044"}[which]
+                title = {"parallel": "parallel unit squares, gap 1, F = 0.199825",
+                         "perpendicular": "perpendicular squares, shared edge, F = 0.200044"}[which]
+                title += "\n(labels: patch size m, hemicube res, MC rays)"
             else:
                 ykey = "field_error" if which == "fine" else "err_cycles_rms"
                 title = (f"Cornell box, {rows[0]['n_patches']} patches\n"
@@ -299,14 +309,13 @@ def charts(data):
             for m in dict.fromkeys(r["method"] for r in rows):
                 pts = sorted([(r["seconds"], max(r[ykey], 1e-7), r["label"]) for r in rows if r["method"] == m])
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=series_marker(m), ms=4, lw=1, label=m)
-                if sec == "cornell" or m.startswith("hemicube") or m == "montecarlo":
-                    for x, y, lab in pts:
-                        ax.annotate(lab.replace(" rays", "").replace("res ", "").replace("/pair", ""), (x, y),
-                                    fontsize=5.5, xytext=(2, 2), textcoords="offset points")
+                for x, y, lab in pts:
+                    ax.annotate(lab.replace(" rays", "").replace("res ", "").replace("/pair", "").replace("ps ", ""),
+                                (x, y), fontsize=5.5, xytext=(2, 2), textcoords="offset points")
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("bake time (s)")
-            ax.set_ylabel("relative error")
+            ax.set_ylabel("relative error" + (" (exact: plotted at 1e-7)" if sec == "closed" else ""))
             ax.set_title(title, fontsize=8)
             ax.legend(fontsize=6)
         fig.tight_layout()
@@ -341,35 +350,51 @@ def charts(data):
         plt.close(fig)
 
     if "cornell" in data or "cycles" in data or "elements" in data:
-        fig, ax = plt.subplots(figsize=(6.2, 4.2))
-        if "elements" in data:
-            for m in dict.fromkeys(r["method"] for r in data["elements"]):
-                pts = sorted((r["seconds"], r["err_cycles_rms"], r["n_patches"]) for r in data["elements"]
-                             if r["method"] == m and r["refinement"] == "uniform")
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=series_marker(m), ms=4, lw=1,
-                        label=f"radiosity {m} (patch size sweep)")
-                for x, y, n in pts:
-                    ax.annotate(f"{n}", (x, y), fontsize=5.5, xytext=(2, 2), textcoords="offset points")
-        if "cornell" in data:
-            for m in ("hemicube",):
-                pts = sorted((r["seconds"], r["err_cycles_rms"], r["label"]) for r in data["cornell"] if r["method"] == m)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.0))
+        fine_means = data.get("fine", {}).get("means")
+        for ax, ref in zip(axes, ("cycles", "fine")):
+            key = f"err_{ref}_rms"
+            if "elements" in data:
+                for m in dict.fromkeys(r["method"] for r in data["elements"]):
+                    pts = sorted((r["seconds"], r[key], r["n_patches"]) for r in data["elements"]
+                                 if r["method"] == m and r["refinement"] == "uniform" and key in r)
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=series_marker(m), ms=4, lw=1,
+                            label=f"radiosity {m} + Gauss-Seidel (labels: patches)")
+                    for x, y, n in pts:
+                        ax.annotate(f"{n}", (x, y), fontsize=5.5, xytext=(2, 2), textcoords="offset points")
+            if "cornell" in data:
+                pts = sorted((r["seconds"], r[key], r["label"]) for r in data["cornell"] if r["method"] == "hemicube")
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="D", ms=4, lw=1,
-                        label=f"radiosity {m} ({data['cornell'][0]['n_patches']} patches)")
-        if "cycles" in data:
-            pts = [(r["seconds"], r["err_cycles_rms"], r["samples"]) for r in data["cycles"]]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="*", ms=7, lw=1.2, color="k",
-                    label=f"Cycles vertex bake ({data['cycles'][0]['n_vertices']} vertices)")
-            for x, y, s in pts:
-                ax.annotate(f"{s} spp", (x, y), fontsize=6, xytext=(3, -8), textcoords="offset points")
-        ax.axhline(0.003, color="grey", lw=0.6, ls="--")
-        ax.text(ax.get_xlim()[0] if False else 0.0, 0.003, "", fontsize=6)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("bake time on this machine (s)")
-        ax.set_ylabel("surface-mean error vs Cycles reference (rms of 5 walls)")
-        ax.set_title("Cornell box: radiosity vs Cycles, same machine, same run\n"
-                     "(dashed: 0.3%, the precision of the 3-digit reference means)", fontsize=8)
-        ax.legend(fontsize=6.5)
+                        label=f"radiosity hemicube, {data['cornell'][0]['n_patches']} patches (labels: res)")
+                for x, y, lab in pts:
+                    ax.annotate(lab.replace("res ", ""), (x, y), fontsize=5.5, xytext=(2, 2), textcoords="offset points")
+            if "cycles" in data:
+                if ref == "cycles":
+                    errs = [r["err_cycles_rms"] for r in data["cycles"]]
+                elif fine_means:
+                    errs = [_means_err(r["means"], fine_means) for r in data["cycles"]]
+                else:
+                    errs = None
+                if errs:
+                    pts = [(r["seconds"], e, r["samples"]) for r, e in zip(data["cycles"], errs)]
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="*", ms=7, lw=1.2, color="k",
+                            label=f"Cycles vertex bake, {data['cycles'][0]['n_vertices']} vertices (labels: samples)")
+                    for x, y, smp in pts:
+                        ax.annotate(f"{smp}", (x, y), fontsize=6, xytext=(3, -8), textcoords="offset points")
+            if ref == "cycles":
+                ax.axhline(0.003, color="grey", lw=0.6, ls="--")
+                ax.set_title("vs the Cycles reference means (references.md)\n"
+                             "dashed: 0.3%, about the precision of those 3-digit means", fontsize=8)
+                ax.set_ylabel("surface-mean error (rms over 5 walls)")
+            else:
+                n = data.get("fine", {}).get("n_patches")
+                ax.set_title(f"vs a fine converged radiosity solve (raycast, {n} patches)", fontsize=8)
+                ax.set_ylabel("surface-mean error (rms over 5 walls)")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("bake time on this machine, same run (s)")
+            ax.legend(fontsize=6)
+        fig.suptitle("Cornell box: error of the wall means against bake time, radiosity and Cycles", fontsize=9)
         fig.tight_layout()
         paths.append(_save(fig, "radiosity_vs_cycles.png"))
         plt.close(fig)
@@ -397,6 +422,11 @@ def charts(data):
         paths.append(_save(fig, "error_vs_elements.png"))
         plt.close(fig)
     return paths
+
+
+def _means_err(means, ref):
+    e = [np.linalg.norm(np.subtract(means[k], ref[k])) / np.linalg.norm(ref[k]) for k in ref]
+    return float(np.sqrt(np.mean(np.square(e))))
 
 
 def _save(fig, name):
@@ -458,7 +488,7 @@ def main(argv=None):
 
     keys = {
         "closed": ["case", "method", "label", "n_patches", "seconds", "rel_error", "signed_error", "seeds"],
-        "cornell": ["method", "label", "n_patches", "seconds", "ff_seconds", "rays", "err_cycles_rms",
+        "cornell": ["method", "label", "n_patches", "seconds", "seeds", "ff_seconds", "rays", "err_cycles_rms",
                     "err_cycles_max", "err_fine_rms", "err_fine_max", "field_error", "row_sum_raw_max",
                     "iterations", "warnings"],
         "solvers": ["rho", "solver", "n_patches", "seconds", "iterations", "sweeps", "residual", "converged",

@@ -1,7 +1,7 @@
 """Blender scene -> core Scene.
 
-Units: Blender lengths are metres when the scene unit scale is 1 (world space of the evaluated,
-modified meshes is used as is). Colours are linear RGB (Blender's scene-linear space).
+Units: Blender units are taken as metres, as Cycles does (the scene's unit scale is ignored); the
+world space of the evaluated, modified meshes is used as is. Colours are linear RGB (Blender's scene-linear space).
 - reflectance: Principled BSDF Base Color x (1 - Metallic) x (1 - Transmission), Diffuse BSDF Color,
   material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour.
 - emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
@@ -26,7 +26,7 @@ from ..core import AreaLight, PointLight, Scene, Sky, SunLight
 #: Cycles' colour of a surface without a material.
 DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
 MAX_REFLECTANCE = 0.999
-#: Faces smaller than this fraction of the scene's size squared are skipped as degenerate.
+#: Faces smaller than this fraction of their object's size squared are skipped as degenerate.
 DEGENERATE_AREA = 1e-12
 
 
@@ -37,7 +37,7 @@ class ExtractError(Exception):
 @dataclass
 class MeshPart:
     """One visible mesh's polygons in the core scene."""
-    obj: bpy.types.Object        # original object
+    obj: bpy.types.Object        # original object (None for an instance: takes part, not written)
     n_polys: int
     poly_offset: int             # first global polygon index
     corner_pos: np.ndarray       # (L,3) world position of every face corner of the evaluated mesh
@@ -222,13 +222,13 @@ def world_sky(world, notes):
 
 
 # --------------------------------------------------------------------------- meshes
-def _mesh_arrays(obj, mesh):
+def _mesh_arrays(matrix, mesh):
     def get(coll, attr, n, dtype, width=1):
         a = np.empty(n * width, dtype=dtype)
         coll.foreach_get(attr, a)
         return a.reshape(n, width) if width > 1 else a
 
-    m = np.array(obj.matrix_world)
+    m = np.array(matrix)
     co = get(mesh.vertices, "co", len(mesh.vertices), np.float64, 3)
     co = co @ m[:3, :3].T + m[:3, 3]
     npoly, nloop = len(mesh.polygons), len(mesh.loops)
@@ -279,8 +279,62 @@ def _core_faces(corner_pos, corner_vert, loop_start, loop_total, normal, ok):
     return faces, np.array(owner, dtype=np.int64)
 
 
+class _Builder:
+    """Accumulates the meshes' core faces; one add() per mesh (object or instance)."""
+
+    def __init__(self, two_sided, notes, reports):
+        self.two_sided, self.notes, self.reports = two_sided, notes, reports
+        self.parts, self.verts, self.faces, self.rho, self.emit, self.face_poly, self.face_side = \
+            [], [], [], [], [], [], []
+        self.n_verts = self.n_polys = 0
+        self.one_sided_area = 0.0
+
+    def add(self, obj, label, ob_eval, matrix):
+        """obj: the original object to write later (None for an instance, which only takes part)."""
+        mesh = ob_eval.to_mesh()
+        try:
+            co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
+            matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
+                                           and len(mesh.loops) == len(obj.data.loops))
+            slots = [s.material for s in ob_eval.material_slots]
+            mat_props = [material_properties(m, self.notes) for m in slots] or [material_properties(None, self.notes)]
+        finally:
+            ob_eval.to_mesh_clear()
+        corner_pos = co[cvert]
+        normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
+        part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
+                        mat_idx, sharp, matches)
+        self.parts.append(part)
+        if len(lstart) == 0:
+            return
+        size = float(np.ptp(co, axis=0).max()) if len(co) else 0.0
+        ok = area > DEGENERATE_AREA * max(size, 1e-6) ** 2
+        part.skipped = int((~ok).sum())
+        if part.skipped:
+            self.reports.append(f"'{label}': skipped {part.skipped} degenerate face(s) (zero area)")
+        mats = np.clip(mat_idx, 0, len(mat_props) - 1)
+        r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
+        e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
+        if any((r >= 1).any() for r, _ in mat_props):
+            self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
+        polys, gpoly = _core_faces(corner_pos, cvert + self.n_verts, lstart, ltotal, normal, ok)
+        mats_f = mats[gpoly]
+        gpoly = gpoly + self.n_polys
+        self.verts.append(co)
+        for side in ((0, 1) if self.two_sided else (0,)):
+            self.faces.extend(p if side == 0 else p[::-1] for p in polys)
+            self.rho.append(r_obj[mats_f])
+            self.emit.append(e_obj[mats_f])
+            self.face_poly.append(gpoly)
+            self.face_side.append(np.full(len(gpoly), side))
+        self.one_sided_area += float(area[ok].sum())
+        self.n_verts += len(co)
+        self.n_polys += len(lstart)
+
+
 def extract(context, targets, two_sided=True, depsgraph=None):
-    """Build the core Scene from every visible mesh, lamp and the world of `context.scene`.
+    """Build the core Scene from every visible mesh (objects and their instances, e.g. collection or
+    geometry-nodes instances), lamp and the world of `context.scene`.
 
     targets: original mesh objects to write later (they must be visible). Raises ExtractError."""
     depsgraph = depsgraph or context.evaluated_depsgraph_get()
@@ -291,50 +345,18 @@ def extract(context, targets, two_sided=True, depsgraph=None):
     hidden = [o.name for o in targets if o not in meshes]
     if hidden:
         raise ExtractError(f"selected mesh(es) not visible: {', '.join(hidden)}")
-    parts, verts, faces, rho, emit, face_poly, face_side = [], [], [], [], [], [], []
-    n_verts = n_polys = 0
-    one_sided_area = 0.0
+    b = _Builder(two_sided, notes, reports)
     for obj in meshes:
-        ob_eval = obj.evaluated_get(depsgraph)
-        mesh = ob_eval.to_mesh()
-        try:
-            co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(ob_eval, mesh)
-            matches = (len(mesh.polygons) == len(obj.data.polygons) and len(mesh.loops) == len(obj.data.loops))
-            slots = [s.material for s in ob_eval.material_slots]
-            mat_props = [material_properties(m, notes) for m in slots] or [material_properties(None, notes)]
-        finally:
-            ob_eval.to_mesh_clear()
-        corner_pos = co[cvert]
-        normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
-        part = MeshPart(obj, len(lstart), n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
-                        mat_idx, sharp, matches)
-        parts.append(part)
-        if len(lstart) == 0:
-            continue
-        size = float(np.ptp(co, axis=0).max()) if len(co) else 0.0
-        ok = area > DEGENERATE_AREA * max(size, 1e-6) ** 2
-        part.skipped = int((~ok).sum())
-        if part.skipped:
-            reports.append(f"'{obj.name}': skipped {part.skipped} degenerate face(s) (zero area)")
-        mats = np.clip(mat_idx, 0, len(mat_props) - 1)
-        r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
-        e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
-        if any((r >= 1).any() for r, _ in mat_props):
-            notes.add(f"reflectance of a material on '{obj.name}' clipped to {MAX_REFLECTANCE}")
-        polys, gpoly = _core_faces(corner_pos, cvert + n_verts, lstart, ltotal, normal, ok)
-        gpoly = gpoly + n_polys
-        mats_f = mats[gpoly - n_polys]
-        verts.append(co)
-        for side in ((0, 1) if two_sided else (0,)):
-            faces.extend(p if side == 0 else p[::-1] for p in polys)
-            rho.append(r_obj[mats_f])
-            emit.append(e_obj[mats_f])
-            face_poly.append(gpoly)
-            face_side.append(np.full(len(gpoly), side))
-        one_sided_area += float(area[ok].sum())
-        n_verts += len(co)
-        n_polys += len(lstart)
-    if not faces:
+        b.add(obj, obj.name, obj.evaluated_get(depsgraph), obj.matrix_world)
+    n_instances = 0
+    for inst in depsgraph.object_instances:      # instances are valid only during this iteration
+        if (inst.is_instance and inst.object.type == "MESH" and inst.parent is not None
+                and inst.parent.original.visible_get(view_layer=view_layer)):
+            b.add(None, f"{inst.parent.name} instance", inst.object, inst.matrix_world.copy())
+            n_instances += 1
+    if n_instances:
+        reports.append(f"{n_instances} instance(s) take part in the transport (they are not written)")
+    if not b.faces:
         raise ExtractError("no visible mesh faces to bake")
     lights = []
     for obj in context.scene.objects:
@@ -345,8 +367,8 @@ def extract(context, targets, two_sided=True, depsgraph=None):
     sky = world_sky(context.scene.world, notes)
     if sky is not None:
         lights.append(sky)
-    scene = Scene(np.concatenate(verts), faces, np.concatenate(rho), np.concatenate(emit), lights)
+    scene = Scene(np.concatenate(b.verts), b.faces, np.concatenate(b.rho), np.concatenate(b.emit), lights)
     reports.extend(sorted(notes))
-    target_parts = [p for p in parts if p.obj in targets]
-    return Extracted(scene, parts, target_parts, np.concatenate(face_poly), np.concatenate(face_side),
-                     two_sided, one_sided_area, reports)
+    target_parts = [p for p in b.parts if p.obj is not None and p.obj in targets]
+    return Extracted(scene, b.parts, target_parts, np.concatenate(b.face_poly), np.concatenate(b.face_side),
+                     two_sided, b.one_sided_area, reports)

@@ -1,5 +1,6 @@
 """One bake: prepare (main thread, reads Blender) -> run (any thread, NumPy only) -> finish (main
 thread, writes Blender). The operator, the command line and the tests all go through here."""
+import threading
 import time
 import warnings
 
@@ -77,6 +78,43 @@ class Job:
         rs["_last_converged"] = bool(s["converged"])
         rs["_last_summary"] = summary
         return summary
+
+
+class Worker:
+    """Runs job.run() in a thread (NumPy and Embree release the GIL, so Blender stays responsive).
+    The main thread polls `fraction`, `message`, `alive`; cancel() makes the next progress call stop
+    the bake with Cancelled, which ends up in `error`. Blender data is never touched here."""
+
+    def __init__(self, job):
+        self.job = job
+        self.fraction, self.message = 0.0, "starting"
+        self.cancelled = False
+        self.error = None
+        self._thread = threading.Thread(target=self._work, daemon=True)
+
+    def _progress(self, fraction, message):
+        self.fraction, self.message = fraction, message
+        return not self.cancelled
+
+    def _work(self):
+        try:
+            self.job.run(self._progress)
+        except Exception as exc:        # handed to the main thread: Cancelled, BakeError, or a bug
+            self.error = exc
+
+    def start(self):
+        self._thread.start()
+        return self
+
+    def cancel(self):
+        self.cancelled = True
+
+    @property
+    def alive(self):
+        return self._thread.is_alive()
+
+    def join(self, timeout=None):
+        self._thread.join(timeout)
 
 
 def _check_size(context, settings):

@@ -2,13 +2,12 @@
 transport). In background mode, or when called without a window, it runs synchronously and prints
 progress; interactively it runs the NumPy bake in a worker thread and stays modal: the status bar
 shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end)."""
-import threading
 import time
 
 import bpy
 
 from ..core import Cancelled
-from .job import BakeError, prepare
+from .job import BakeError, Worker, prepare
 from .write import clear_preview
 
 
@@ -38,7 +37,7 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     _timer = None
-    _thread = None
+    _worker = None
 
     def _fail(self, context, message):
         """Report a bake that did not happen; the message is kept for the panel and the CLI."""
@@ -83,48 +82,33 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         job = self._prepare(context)
         if job is None:
             return {"CANCELLED"}
-        self._job = job
-        self._state = {"fraction": 0.0, "message": "starting", "cancel": False, "error": None}
-
-        def progress(fraction, message):
-            self._state["fraction"], self._state["message"] = fraction, message
-            return not self._state["cancel"]
-
-        def work():
-            try:
-                job.run(progress)
-            except Exception as exc:      # reported on the main thread (Cancelled, BakeError, bugs)
-                self._state["error"] = exc
-
+        self._worker = Worker(job).start()
         wm = context.window_manager
         wm.progress_begin(0, 100)
         self._timer = wm.event_timer_add(0.1, window=context.window)
-        self._thread = threading.Thread(target=work, daemon=True)
-        self._thread.start()
         wm.modal_handler_add(self)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
+        w = self._worker
         if event.type == "ESC":
-            self._state["cancel"] = True
+            w.cancel()
         if event.type != "TIMER":
             # view navigation passes; edits are blocked while the bake reads the extracted scene
             return {"PASS_THROUGH"} if event.type in NAVIGATION else {"RUNNING_MODAL"}
-        s = self._state
-        context.window_manager.progress_update(int(100 * s["fraction"]))
-        context.workspace.status_text_set(
-            f"Radiosity {100 * s['fraction']:.0f}%: {s['message']}  (Esc to cancel)")
-        if self._thread.is_alive():
+        context.window_manager.progress_update(int(100 * w.fraction))
+        context.workspace.status_text_set(f"Radiosity {100 * w.fraction:.0f}%: {w.message}  (Esc to cancel)")
+        if w.alive:
             return {"RUNNING_MODAL"}
         self._end(context)
-        err = s["error"]
-        if isinstance(err, Cancelled) or (err is None and s["cancel"]):
+        err = w.error
+        if isinstance(err, Cancelled) or w.cancelled:
             return self._fail(context, "Bake cancelled; nothing was changed")
         if isinstance(err, BakeError):
             return self._fail(context, str(err))
         if err is not None:
             return self._fail(context, f"Bake failed: {type(err).__name__}: {err}")
-        return self._finish(context, self._job)
+        return self._finish(context, w.job)
 
     def _end(self, context):
         wm = context.window_manager

@@ -17,19 +17,12 @@ PREVIEW_MATERIAL = "Radiosity Preview"
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
-def _key_index(keys):
-    """Sort patches by key; return order, the sorted keys, and a lookup (first, count) per key."""
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    return order, sorted_keys
-
-
 def _corner_values(part, side, values, patch_poly, patch_side, centroid):
     """(L,3) value per corner of `part`: the nearest patch of its polygon on the chosen side."""
     P = part.n_polys
     gpoly = np.arange(P) + part.poly_offset
-    keys = patch_poly * 2 + patch_side
-    order, skeys = _key_index(keys)
+    order = np.argsort(patch_poly * 2 + patch_side, kind="stable")     # patches grouped by (polygon, side)
+    skeys = (patch_poly * 2 + patch_side)[order]
     want = gpoly * 2 + side
     first = np.searchsorted(skeys, want, side="left")
     count = np.searchsorted(skeys, want, side="right") - first
@@ -42,7 +35,7 @@ def _corner_values(part, side, values, patch_poly, patch_side, centroid):
         s, t = part.loop_start[p], part.loop_total[p]
         d = ((part.corner_pos[s:s + t, None, :] - centroid[None, cand, :]) ** 2).sum(axis=2)
         out[s:s + t] = values[cand[d.argmin(axis=1)]]
-    return out, count[poly_of] > 0
+    return out
 
 
 def _smooth(part, side, vals, smooth_angle):
@@ -152,7 +145,7 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
             sides += [("_front", np.zeros(part.n_polys, np.int64)), ("_back", np.ones(part.n_polys, np.int64))]
         for suffix, side in sides:
             if part.matches_original:
-                vals, _ = _corner_values(part, side, values, patch_poly, patch_side, patches.centroid)
+                vals = _corner_values(part, side, values, patch_poly, patch_side, patches.centroid)
                 vals = _smooth(part, side, vals, smooth_angle)
             else:
                 own = (patch_poly >= part.poly_offset) & (patch_poly < part.poly_offset + part.n_polys)

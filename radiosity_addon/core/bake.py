@@ -21,8 +21,12 @@ from .rays import embree_available, make_tracer, mathutils_available
 from .solvers import SOLVERS, solve
 from .transport import check_memory
 
-DEFAULTS = dict(rays_per_pair=1, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
+DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
                 sky_rays=256, probe_rays=256, ray_backend="auto", max_memory=None, max_iterations=None)
+
+
+#: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
+RAY_BUDGET = 8e6
 
 
 class Result:
@@ -94,7 +98,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     form_factors: "analytic", "raycast", "hemicube" or "montecarlo".
     solver: "direct", "jacobi", "gauss_seidel", "southwell" or "conjugate_gradient".
     progress: callable(fraction, message); returning False cancels (raises Cancelled).
-    options: rays_per_pair (raycast visibility rays per far pair, default 1), hemicube_resolution
+    options: rays_per_pair (raycast visibility rays per distant pair; None: as many as a budget of
+    RAY_BUDGET rays allows, 1 to 16), hemicube_resolution
     (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
     sky_rays (256), probe_rays (closure test, 256), ray_backend ("auto", "embree", "mathutils"),
     max_memory (bytes; default 80% of available), max_iterations.
@@ -138,9 +143,12 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
         escaped, closed = hemisphere_probe(patches, tracer, tri_owner, eps, n_probe, rng)
     timings["probe"] = time.perf_counter() - t
 
+    rays_per_pair = opts["rays_per_pair"]
+    if rays_per_pair is None:          # about half of all pairs can see each other
+        rays_per_pair = int(np.clip(RAY_BUDGET / max(1.0, 0.25 * len(patches) ** 2), 1, 16))
     t = time.perf_counter()
     transport = compute_transport(form_factors, patches, scene.scale, eps, prog.sub(0.03, 0.85), tracer,
-                                  tri_owner, seed, opts["rays_per_pair"], opts["hemicube_resolution"],
+                                  tri_owner, seed, rays_per_pair, opts["hemicube_resolution"],
                                   opts["rays_per_patch"], closed)
     timings["form_factors"] = time.perf_counter() - t
 
@@ -150,7 +158,7 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     stats = {
         "n_patches": len(patches), "patch_size": patches.patch_size, "form_factors": form_factors,
         "ray_backend": getattr(tracer, "name", None), "ray_epsilon": eps,
-        "memory_estimate_bytes": need, "transport_bytes": transport.nbytes,
+        "memory_estimate_bytes": need, "rays_per_pair": rays_per_pair if form_factors == "raycast" else None, "transport_bytes": transport.nbytes,
         **{f"ff_{k}": v for k, v in transport.stats.items() if k != "method"},
     }
     stats["timings"] = timings
@@ -214,7 +222,11 @@ def _validate(scene, form_factors, solver, tolerance, opts):
         raise InvalidScene(f"unknown solver {solver!r}; choose from " + ", ".join(SOLVERS))
     if not (isinstance(tolerance, (int, float)) and 0 < tolerance < 1):
         raise InvalidScene(f"tolerance must be in (0, 1), got {tolerance!r}")
-    for key in ("rays_per_pair", "hemicube_resolution", "rays_per_patch", "light_samples", "sky_rays",
+    if opts["rays_per_pair"] is None:
+        pass
+    elif not (isinstance(opts["rays_per_pair"], (int, np.integer)) and opts["rays_per_pair"] >= 1):
+        raise InvalidScene(f"rays_per_pair must be a positive integer or None, got {opts['rays_per_pair']!r}")
+    for key in ("hemicube_resolution", "rays_per_patch", "light_samples", "sky_rays",
                 "probe_rays"):
         v = opts[key]
         if not (isinstance(v, (int, np.integer)) and v >= 1):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import attribute, diffuse_material, emission_material, grid, select_only
-from radiosity_addon.blender.job import BakeError, prepare
+from radiosity_addon.blender.job import BakeError, Worker, prepare
 from radiosity_addon.core import Cancelled
 
 
@@ -87,6 +87,25 @@ def test_cancel_leaves_mesh_unchanged(addon):
         job.run(progress=lambda fraction, message: fraction < 0.5)
     assert _attr_names(plane) == before
     assert bpy.context.view_layer.material_override is None
+
+
+def test_worker_thread_cancel_and_finish(addon):
+    """The interactive path: the bake runs in a worker thread; cancel() stops it with Cancelled and
+    nothing is written; an uncancelled worker's job then writes the same values as the operator."""
+    plane = _lit_plane()
+    before = _attr_names(plane)
+    worker = Worker(prepare(bpy.context))
+    worker.cancel()
+    worker.start().join(60)
+    assert not worker.alive and isinstance(worker.error, Cancelled)
+    assert _attr_names(plane) == before
+    worker = Worker(prepare(bpy.context)).start()
+    worker.join(60)
+    assert worker.error is None and worker.fraction == 1.0
+    worker.job.finish(bpy.context)
+    threaded = attribute(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_array_equal(attribute(plane), threaded)
 
 
 def test_rebake_is_idempotent_and_non_destructive(addon):
@@ -177,3 +196,26 @@ def test_huge_scene_refused_before_converting(addon):
     with pytest.raises(BakeError, match="too large"):
         prepare(bpy.context)
     assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+
+
+def test_collection_instance_casts_shadow(addon):
+    """A collection instance of a blocker square shadows the plane like the real object would."""
+    plane = grid("Plane", 2.0, 9, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    coll = bpy.data.collections.new("Props")
+    blocker = grid("Blocker", 0.5, 0, material=diffuse_material("black", (0, 0, 0)))
+    for c in blocker.users_collection:
+        c.objects.unlink(blocker)
+    coll.objects.link(blocker)                # not in the scene itself: only through the instance
+    inst = bpy.data.objects.new("PropsInstance", None)
+    inst.instance_type = "COLLECTION"
+    inst.instance_collection = coll
+    inst.location = (0, 0, 0.5)
+    bpy.context.collection.objects.link(inst)
+    _sun(2.0)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    from conftest import corner_positions
+    x = corner_positions(plane)
+    L = attribute(plane)[:, 0]
+    assert L[(np.abs(x[:, :2]) < 0.1).all(axis=1)].max() < 1e-6
+    np.testing.assert_allclose(L[(np.abs(x[:, :2]) > 0.6).any(axis=1)], 0.5 * 2 / math.pi, rtol=1e-6)

@@ -98,3 +98,35 @@ def test_emitter_back_side_emits_when_two_sided(addon):
     addon.two_sided = False
     assert bpy.ops.radiosity.bake() == {"FINISHED"}          # one-sided: only the front (+Z) emits
     assert attribute(receiver)[:, :3].max() < 1e-9
+
+
+def test_values_jump_at_creases_and_material_borders(addon):
+    """Sun from straight above on the default cube: the top reads rho S / pi up to its edges (not
+    averaged with the unlit sides); two materials on one flat grid keep their own values at the border."""
+    rho, S = 0.6, 2.0
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(0, 0, 0.5))
+    cube = bpy.context.object
+    cube.data.materials.append(diffuse_material("grey", (rho, rho, rho)))
+    flat = grid("Flat", 1.0, 1, location=(3, 0, 0))
+    flat.data.materials.append(diffuse_material("dark", (0.2, 0.2, 0.2)))
+    flat.data.materials.append(diffuse_material("light", (0.8, 0.8, 0.8)))
+    for poly in flat.data.polygons:
+        poly.material_index = int(poly.center[0] > 0)
+    _sun(S, (0, 0, 0))
+    addon.two_sided = False
+    flat.hide_set(True)                       # bake each alone: no light between them
+    select_only(cube)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    L = attribute(cube)[:, 0]
+    for poly in cube.data.polygons:
+        corners = L[poly.loop_start:poly.loop_start + poly.loop_total]
+        expected = rho * S / math.pi if poly.normal.z > 0.9 else 0.0
+        np.testing.assert_allclose(corners, expected, atol=1e-6)
+    flat.hide_set(False)
+    cube.hide_set(True)
+    select_only(flat)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    Lf = attribute(flat)[:, 0]
+    for poly in flat.data.polygons:
+        corners = Lf[poly.loop_start:poly.loop_start + poly.loop_total]
+        np.testing.assert_allclose(corners, (0.8 if poly.material_index else 0.2) * S / math.pi, rtol=1e-6)

@@ -1,0 +1,104 @@
+"""Truth and scenes for the stability tests: closed forms (Howell's catalog), the differential-area
+to rectangle form factor by corner superposition, and small scene builders.
+
+Every builder returns a core Scene; faces are one-sided (front = counter-clockwise side).
+"""
+import warnings
+
+import numpy as np
+
+from radiosity_addon.core import Scene, bake
+
+
+def parallel_rectangles(a, b, c):
+    """F between directly opposed parallel a x b rectangles at gap c."""
+    X, Y = a / c, b / c
+    return 2 / (np.pi * X * Y) * (
+        0.5 * np.log((1 + X**2) * (1 + Y**2) / (1 + X**2 + Y**2))
+        + X * np.sqrt(1 + Y**2) * np.arctan(X / np.sqrt(1 + Y**2))
+        + Y * np.sqrt(1 + X**2) * np.arctan(Y / np.sqrt(1 + X**2))
+        - X * np.arctan(X) - Y * np.arctan(Y))
+
+
+def perpendicular_rectangles(l, w, h):
+    """F from surface 1 (width w) to surface 2 (height h), perpendicular, sharing an edge of length l."""
+    W, H = w / l, h / l
+    return 1 / (np.pi * W) * (
+        W * np.arctan(1 / W) + H * np.arctan(1 / H) - np.sqrt(H**2 + W**2) * np.arctan(1 / np.sqrt(H**2 + W**2))
+        + 0.25 * (np.log((1 + W**2) * (1 + H**2) / (1 + W**2 + H**2))
+                  + W**2 * np.log(W**2 * (1 + W**2 + H**2) / ((1 + W**2) * (W**2 + H**2)))
+                  + H**2 * np.log(H**2 * (1 + W**2 + H**2) / ((1 + H**2) * (W**2 + H**2)))))
+
+
+def point_to_parallel_rectangle(x0, x1, y0, y1, c):
+    """F from a differential area at the origin (facing +z) to the rectangle [x0,x1] x [y0,y1] at
+    height c facing it: superposition of the corner formula
+    F(a, b) = 1/(2 pi) [a/A atan(b/A) + b/B atan(a/B)], A = sqrt(a^2 + c^2), B = sqrt(b^2 + c^2)."""
+    def corner(x, y):
+        a, b = abs(x), abs(y)
+        A, B = np.hypot(a, c), np.hypot(b, c)
+        return np.sign(x) * np.sign(y) * (a / A * np.arctan(b / A) + b / B * np.arctan(a / B)) / (2 * np.pi)
+    return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
+
+
+def square(z, size, up, x0=0.0, y0=0.0):
+    p = [(x0, y0, z), (x0 + size, y0, z), (x0 + size, y0 + size, z), (x0, y0 + size, z)]
+    return p if up else p[::-1]
+
+
+def receiver_emitter(receiver, emitter):
+    """Face 0: black receiver; face 1: black emitter of exitance 1. face_irradiance[0] = F_0->1."""
+    V = np.array(list(receiver) + list(emitter), float)
+    n = len(receiver)
+    return Scene(V, [list(range(n)), list(range(n, len(V)))], 0.0, [[0, 0, 0], [1, 1, 1]])
+
+
+def form_factor(scene, method, patch_size, **options):
+    """F from face 0 to face 1 measured through bake() (face 0 black receiver, face 1 unit emitter)."""
+    result = quiet_bake(scene, patch_size=patch_size, form_factors=method, solver="direct", **options)
+    return float(result.face_irradiance[0, 0]), result
+
+
+def quiet_bake(scene, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return bake(scene, **kwargs)
+
+
+def wall_on_floor(light_kind="emitter", thickness=0.0):
+    """Floor [0,2] x [0,1] at z = 0 (reflectance 0.5, facing up) and a 1 m wall standing on it at
+    x = 1, facing the lit side x < 1. The light is on that side only: an emitting quad facing down
+    at z = 0.9 (exitance 10) or a point light at (0.5, 0.5, 0.5). thickness > 0 adds the wall's far
+    face and top (a closed slab). The floor beyond the wall (x > 1) can receive no light at all."""
+    from radiosity_addon.core import PointLight
+    V = [(0, 0, 0), (2, 0, 0), (2, 1, 0), (0, 1, 0)]
+    faces, rho, em = [[0, 1, 2, 3]], [0.5], [[0, 0, 0]]
+
+    def add(poly, r=0.5, e=(0, 0, 0)):
+        s = len(V)
+        V.extend(poly)
+        faces.append(list(range(s, s + len(poly))))
+        rho.append(r)
+        em.append(list(e))
+    add([(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)])                       # lit face, normal -x
+    if thickness > 0:
+        t = 1 + thickness
+        add([(t, 1, 0), (t, 1, 1), (t, 0, 1), (t, 0, 0)])                   # far face, normal +x
+        add([(1, 0, 1), (t, 0, 1), (t, 1, 1), (1, 1, 1)])                   # top, normal +z
+    lights = []
+    if light_kind == "point":
+        lights = [PointLight((0.5, 0.5, 0.5), (10, 10, 10))]
+    else:
+        add([(0.3, 0.3, 0.9), (0.3, 0.7, 0.9), (0.7, 0.7, 0.9), (0.7, 0.3, 0.9)], 0.0, (10, 10, 10))
+    return Scene(np.array(V, float), faces, rho, em, lights)
+
+
+def spectral_radius(M, iterations=2000, seed=0):
+    """Largest |eigenvalue| of a non-negative matrix by power iteration (Perron root)."""
+    x = np.random.default_rng(seed).random(len(M)) + 0.1
+    lam = 0.0
+    for _ in range(iterations):
+        y = M @ x
+        lam = np.linalg.norm(y) / np.linalg.norm(x)
+        x = y / np.linalg.norm(y)
+    return float(lam)
