@@ -26,7 +26,7 @@ DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024
 
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
-RAY_BUDGET = 8e6
+RAY_BUDGET = 3e6
 
 
 class Result:
@@ -99,7 +99,7 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     solver: "direct", "jacobi", "gauss_seidel", "southwell" or "conjugate_gradient".
     progress: callable(fraction, message); returning False cancels (raises Cancelled).
     options: rays_per_pair (raycast visibility rays per distant pair; None: as many as a budget of
-    RAY_BUDGET rays allows, 1 to 16), hemicube_resolution
+    RAY_BUDGET rays allows, 1 to 8), hemicube_resolution
     (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
     sky_rays (256), probe_rays (closure test, 256), ray_backend ("auto", "embree", "mathutils"),
     max_memory (bytes; default 80% of available), max_iterations.
@@ -145,7 +145,7 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
 
     rays_per_pair = opts["rays_per_pair"]
     if rays_per_pair is None:          # about half of all pairs can see each other
-        rays_per_pair = int(np.clip(RAY_BUDGET / max(1.0, 0.25 * len(patches) ** 2), 1, 16))
+        rays_per_pair = int(np.clip(RAY_BUDGET / max(1.0, 0.25 * len(patches) ** 2), 1, 8))
     t = time.perf_counter()
     transport = compute_transport(form_factors, patches, scene.scale, eps, prog.sub(0.03, 0.85), tracer,
                                   tri_owner, seed, rays_per_pair, opts["hemicube_resolution"],

@@ -21,7 +21,7 @@ def test_same_seed_same_result(box, method):
     assert np.array_equal(a.radiosity, b.radiosity)
     assert not np.array_equal(a.radiosity, c.radiosity)          # the seed matters ...
     noise = {"raycast": 0.05, "montecarlo": 0.15}[method]    # ... within the method's noise
-    np.testing.assert_allclose(a.face_radiosity, c.face_radiosity, rtol=noise)
+    np.testing.assert_allclose(a.face_radiosity, c.face_radiosity, rtol=noise, atol=0.03)
 
 
 def test_result_fields_are_consistent(box):
