@@ -22,7 +22,8 @@ from .solvers import SOLVERS, solve
 from .transport import check_memory
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
-                sky_rays=256, probe_rays=256, ray_backend="auto", max_memory=None, max_iterations=None)
+                sky_rays=256, probe_rays=256, ray_backend="auto", max_memory=None, max_iterations=None,
+                preview=None)
 
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
@@ -71,7 +72,7 @@ class Result:
         return self._face_mean(self.irradiance)
 
     def relight(self, emission=None, lights=None, reflectance=None, solver=None, tolerance=None,
-                progress=None):
+                progress=None, preview=None):
         """A new Result for new per-face emission, lights or reflectance, re-using the form factors.
 
         Arguments left as None keep this result's values."""
@@ -86,6 +87,7 @@ class Result:
             ctx["solver"] = solver
         if tolerance is not None:
             ctx["tolerance"] = tolerance
+        ctx["preview"] = preview
         return _light_and_solve(new_scene, self.patches, self.transport, ctx, Progress(progress),
                                 dict(self.stats), time.perf_counter())
 
@@ -102,7 +104,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     RAY_BUDGET rays allows, 1 to 8), hemicube_resolution
     (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
     sky_rays (256), probe_rays (closure test, 256), ray_backend ("auto", "embree", "mathutils"),
-    max_memory (bytes; default 80% of available), max_iterations.
+    max_memory (bytes; default 80% of available), max_iterations, preview (callable(B (P,3)) called
+    with the current radiosity after every solver iteration, for progressive display).
     """
     t_start = time.perf_counter()
     unknown = set(options) - set(DEFAULTS)
@@ -154,7 +157,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
 
     ctx = dict(tracer=tracer, tri_owner=tri_owner, eps=eps, seed=seed, solver=solver, tolerance=tolerance,
                escaped=escaped, light_samples=opts["light_samples"], sky_rays=opts["sky_rays"],
-               max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"])
+               max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"],
+               preview=opts["preview"])
     stats = {
         "n_patches": len(patches), "patch_size": patches.patch_size, "form_factors": form_factors,
         "ray_backend": getattr(tracer, "name", None), "ray_epsilon": eps,
@@ -189,6 +193,8 @@ def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
     def on_iteration(k, res, B):
         frac = 0.0 if res <= 0 else min(1.0, max(0.0, np.log(max(res, tol)) / np.log(tol))) if res < 1 else 0.0
         prog(0.1 + 0.9 * frac, f"solving ({ctx['solver']}, iteration {k}, residual {res:.2e})")
+        if ctx.get("preview") is not None:
+            ctx["preview"](B)
 
     kwargs = {"tol": tol, "callback": on_iteration}
     if ctx["max_iterations"]:

@@ -99,3 +99,14 @@ def test_mathutils_fallback_agrees_with_embree():
     c = bake(scene, patch_size=0.15, form_factors="montecarlo", rays_per_patch=64, ray_backend="mathutils", seed=1)
     d = bake(scene, patch_size=0.15, form_factors="montecarlo", rays_per_patch=64, ray_backend="embree", seed=1)
     np.testing.assert_allclose(c.face_radiosity, d.face_radiosity, rtol=0.02)
+
+
+def test_progressive_preview_converges_to_the_result(box):
+    """With the shooting solver the preview callback shows radiosity growing towards the answer."""
+    scene, _ = box
+    frames = []
+    r = bake(scene, patch_size=0.1, solver="southwell", preview=lambda B: frames.append(B.copy()))
+    assert len(frames) >= 3
+    total = [f.sum() for f in frames]
+    assert all(b >= a for a, b in zip(total, total[1:]))        # shooting only adds light
+    np.testing.assert_allclose(frames[-1], r.radiosity)
