@@ -9,7 +9,7 @@ import numpy as np
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
 from ..core.transport import check_memory
 from .extract import ExtractError, extract
-from .write import clear_preview, show_preview, write_result
+from .write import show_preview, write_result
 
 
 class BakeError(Exception):
@@ -36,6 +36,7 @@ class Job:
         """Run the core bake. progress(fraction, message) -> False cancels. Raises BakeError."""
         t = time.perf_counter()
         try:
+            # (catch_warnings is process-wide; the main thread does not rely on warnings meanwhile)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RadiosityWarning)
                 self.result = bake(self.extracted.scene, progress=progress, **self.options)
@@ -43,9 +44,11 @@ class Job:
         except Cancelled:
             raise
         except SceneTooLarge as exc:
-            raise BakeError(f"Scene too large: {exc}. Increase Patch Size or lower Target Patches") from None
+            raise BakeError(f"Scene too large: {exc}") from None
         except RadiosityError as exc:
             raise BakeError(f"Bake failed: {exc}") from None
+        except MemoryError:
+            raise BakeError("Bake failed: out of memory; increase Patch Size or bake fewer objects") from None
         self.seconds = time.perf_counter() - t
         return self.result
 
@@ -62,14 +65,12 @@ class Job:
         written = write_result(r, ex, self.attribute_name, self.smooth_angle)
         if self.preview:
             show_preview(context, self.attribute_name, ex.two_sided)
-        else:
-            clear_preview(context)
         s = r.stats
         shared = len(ex.targets) - len(written)
         summary = (f"Baked {len(written)} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
                    f"{s['iterations']} iterations, residual {s['residual']:.1e}"
                    + ("" if s["converged"] else " (NOT converged)")
-            + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else ""))
+                   + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else ""))
         rs = context.scene.radiosity
         rs["_last_patches"] = int(s["n_patches"])
         rs["_last_seconds"] = float(self.seconds)

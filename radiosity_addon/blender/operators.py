@@ -3,6 +3,7 @@ transport). In background mode, or when called without a window, it runs synchro
 progress; interactively it runs the NumPy bake in a worker thread and stays modal: the status bar
 shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end)."""
 import time
+import traceback
 
 import bpy
 
@@ -73,6 +74,9 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             return self._fail(context, f"Bake cancelled ({exc}); nothing was changed")
         except BakeError as exc:
             return self._fail(context, str(exc))
+        except Exception as exc:           # a bug: report it, keep the traceback for the console
+            traceback.print_exc()
+            return self._fail(context, f"Bake failed: {type(exc).__name__}: {exc}")
         return self._finish(context, job)
 
     # ------------------------------------------------------------------ interactive, modal

@@ -182,7 +182,7 @@ def solve_jacobi(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback
     return B, mon.finish()
 
 
-def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback=None, block=256):
+def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback=None, block=128):
     """Point Gauss-Seidel (immediate updates, patches in index order), computed block-wise.
 
     Within a block of `block` patches the forward substitution (I - R L_bb)^-1 is applied as a
@@ -192,10 +192,12 @@ def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, ca
     P, C = e.shape
     B = e.copy() if x0 is None else np.array(x0, dtype=np.float64)
     blocks = [(s, min(P, s + block)) for s in range(0, P, block)]
-    inv, lower = [], []
+    inv, lower, upper = [], [], []
     for s, t in blocks:
-        Lb = np.tril(F[s:t, s:t].astype(np.float64))          # lower part incl. diagonal
+        Fb = F[s:t, s:t].astype(np.float64)
+        Lb = np.tril(Fb)                                        # lower part incl. diagonal
         lower.append(Lb)
+        upper.append(np.triu(Fb, 1))
         eye = np.eye(t - s)
         inv.append([np.linalg.inv(eye - rho[s:t, c:c + 1] * Lb) for c in range(C)])
     try:
@@ -203,12 +205,19 @@ def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, ca
         for k in range(maxiter or 5000):
             if mon.step(k, res, B):
                 break
+            B_old = B.copy()
             for (s, t), Lb, Tb in zip(blocks, lower, inv):
                 y = matvec(F[s:t], B) - Lb @ B[s:t]
                 rhs = e[s:t] + rho[s:t] * y
                 for c in range(C):
                     B[s:t, c] = Tb[c] @ rhs[:, c]
-            res = residual(F, rho, e, B)
+            # after a sweep the residual is exactly rho * (strictly upper part of F) @ (B - B_old):
+            # half a pass over F instead of a whole one
+            dB = B - B_old
+            r = np.empty_like(B)
+            for (s, t), Ub in zip(blocks, upper):
+                r[s:t] = rho[s:t] * ((matvec(F[s:t, t:], dB[t:]) if t < P else 0.0) + Ub @ dB[s:t])
+            res = _relative(r, e)
         else:
             mon.step(maxiter, res, B)
     except _Stop:
@@ -235,6 +244,7 @@ def solve_southwell(F, rho, e, area, x0=None, tol=1e-4, maxiter=None, callback=N
         B = np.array(x0, dtype=np.float64)
         U = e - B + rho * matvec(F, B)
     power = (np.abs(U) * area[:, None]).sum(axis=1)
+    FT = np.ascontiguousarray(F.T)     # columns of F as rows: a shot reads contiguous memory
     en = np.linalg.norm(e, axis=0)
     live = en > 0
     shots = 0
@@ -248,10 +258,12 @@ def solve_southwell(F, rho, e, area, x0=None, tol=1e-4, maxiter=None, callback=N
             u = U[i].copy()
             U[i] = 0.0
             power[i] = 0.0
-            dB = rho * (F[:, i].astype(np.float64)[:, None] * u[None, :])
+            col = FT[i]
+            dB = col[:, None] * u[None, :]
+            dB *= rho
             B += dB
             U += dB
-            power += (np.abs(dB) * area[:, None]).sum(axis=1)
+            power += area * col * (rho @ np.abs(u))
             shots += 1
     except _Stop:
         pass

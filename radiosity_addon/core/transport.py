@@ -15,8 +15,9 @@ import numpy as np
 from .errors import SceneTooLarge
 
 #: Bytes per matrix element that a bake holds at its peak, by solver: F (float32) plus a float32
-#: workspace while finalising; the direct solver adds a float64 system matrix.
-PEAK_BYTES_PER_ENTRY = {"direct": 4 + 4 + 8}
+#: workspace while finalising; the direct solver adds a float64 system matrix, southwell a
+#: transposed copy (contiguous columns for shooting).
+PEAK_BYTES_PER_ENTRY = {"direct": 4 + 4 + 8, "southwell": 4 + 4 + 4}
 DEFAULT_PEAK_BYTES = 4 + 4
 #: A patch counts as closed (its row is normalised to sum 1) when at most this fraction of its
 #: probe rays (or hemicube weight) escapes or hits a back face. Rays that graze an edge exactly
