@@ -182,6 +182,8 @@ def convert_light(obj, notes):
             notes.add(f"light '{obj.name}': radius {light.shadow_soft_size:.3g} m treated as a point")
         pos = np.array(m.translation)
         if light.type == "SPOT":
+            if light.use_square:
+                notes.add(f"spot light '{obj.name}': the square cone is treated as round")
             direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
             return PointLight(pos, power, spot_direction=direction, spot_angle=light.spot_size,
                               spot_blend=light.spot_blend)

@@ -60,7 +60,9 @@ def cornell_box(light_radiance=CORNELL_LIGHT_RADIANCE, white=WHITE, red=RED, gre
     b.add(P(_FLOOR), white, group="floor", facing_point=inside)
     b.add(P(_BACK), white, group="back", facing_point=inside)
     b.add(P(_GREEN), green, group="green", facing_point=inside)
-    b.add(P(_RED), red, group="red", facing_point=inside)
+    # the measured red wall is bent by 0.8 mm: two planar triangles (as the original data intends)
+    b.add(P(_RED)[[0, 1, 2]], red, group="red", facing_point=inside)
+    b.add(P(_RED)[[0, 2, 3]], red, group="red", facing_point=inside)
     (x0, x1), (z0, z1), y = _LIGHT_X, _LIGHT_Z, _CEIL_Y
     for xa, xb, za, zb in ((0, 556, 0, z0), (0, 556, z1, 559.2), (0, x0, z0, z1), (x1, 556, z0, z1)):
         b.add(P([(xa, y, za), (xb, y, za), (xb, y, zb), (xa, y, zb)]), white, group="ceiling", facing_point=inside)

@@ -116,3 +116,36 @@ def test_world_background_matches_cycles(addon):
     ours, ref = _plane_against_cycles(addon, lambda: _world((0.2, 0.3, 0.4), 1.5), samples=128)
     print("world", ours / ref - 1)
     np.testing.assert_allclose(ours, ref, rtol=0.03)
+
+
+def test_preview_material_renders_the_baked_radiance(addon, tmp_path):
+    """With the preview override a Cycles render shows the attribute: B/pi = rho S / pi, front and back."""
+    plane = grid("Plane", 2.0, 1, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    bpy.ops.object.light_add(type="SUN", rotation=(np.pi, 0, 0))      # lights the back (-Z) side
+    bpy.context.object.data.energy = 2.0
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    scene = bpy.context.scene
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.data.type = "ORTHO"
+    cam.data.ortho_scale = 1.0
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 4
+    scene.cycles.use_denoising = False
+    scene.render.resolution_x = scene.render.resolution_y = 16
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.view_settings.view_transform = "Standard"
+    values = {}
+    for side, z, rot in (("front", 1.0, 0.0), ("back", -1.0, np.pi)):
+        cam.location, cam.rotation_euler = (0, 0, z), (rot, 0, 0)
+        path = str(tmp_path / f"{side}.exr")
+        scene.render.filepath = path
+        bpy.ops.render.render(write_still=True)
+        img = bpy.data.images.load(path)
+        px = np.empty(16 * 16 * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        values[side] = px.reshape(-1, 4)[:, :3].mean(axis=0)
+    np.testing.assert_allclose(values["back"], 0.5 * 2 / np.pi, rtol=1e-3)
+    np.testing.assert_allclose(values["front"], 0.0, atol=1e-6)

@@ -219,3 +219,17 @@ def test_collection_instance_casts_shadow(addon):
     L = attribute(plane)[:, 0]
     assert L[(np.abs(x[:, :2]) < 0.1).all(axis=1)].max() < 1e-6
     np.testing.assert_allclose(L[(np.abs(x[:, :2]) > 0.6).any(axis=1)], 0.5 * 2 / math.pi, rtol=1e-6)
+
+
+def test_material_without_nodes_uses_viewport_colour(addon):
+    """Blender 5 materials always have a node tree (use_nodes is a no-op); one without an output node
+    falls back to the viewport colour material.diffuse_color."""
+    mat = bpy.data.materials.new("flat")
+    mat.node_tree.nodes.clear()
+    mat.diffuse_color = (0.25, 0.5, 0.75, 1.0)
+    plane = grid("Plane", 1.0, 1, material=mat)
+    _sun(2.0)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    L = attribute(plane)[:, :3]
+    np.testing.assert_allclose(L, np.broadcast_to(np.array([0.25, 0.5, 0.75]) * 2 / math.pi, L.shape), rtol=1e-6)

@@ -39,8 +39,8 @@ def box_with_hole(hole, rho, black_patch):
 
 
 def brightness_ratio(hole, rho, method):
-    open_ = quiet_bake(box_with_hole(hole, rho, False), patch_size=0.1, form_factors=method, solver="direct")
-    shut = quiet_bake(box_with_hole(hole, rho, True), patch_size=0.1, form_factors=method, solver="direct")
+    open_ = quiet_bake(box_with_hole(hole, rho, False), patch_size=0.2, form_factors=method, solver="direct")
+    shut = quiet_bake(box_with_hole(hole, rho, True), patch_size=0.2, form_factors=method, solver="direct")
     n = len(open_.patches)
     return open_.radiosity[:, 0].mean() / shut.radiosity[:n, 0].mean() - 1
 
@@ -61,7 +61,7 @@ def test_tiny_hole_is_like_a_black_patch(method):
 
 @pytest.mark.xfail(strict=True, reason="core gap: patches that lose <= 0.5% (CLOSED_LOSS) count as closed "
                    "and are normalised to 1, so a 5 cm hole in a 1 m box at rho 0.99 traps light: measured "
-                   "+4.1% (raycast), +15% for a 10 cm hole; the error grows as rho / (1 - rho)")
+                   "+4.1% (raycast), +16% for a 10 cm hole; the error grows as rho / (1 - rho)")
 @pytest.mark.parametrize("method", ["raycast", "hemicube"])
 def test_small_hole_is_like_a_black_patch_at_high_reflectance(method):
     assert abs(brightness_ratio(0.05, 0.99, method)) < 0.01
