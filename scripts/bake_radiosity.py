@@ -64,6 +64,8 @@ def main(argv=None):
             return fail(f"cannot open {args.blend}: {exc}", 2)
     elif not bpy.data.filepath and not args.output_blend:
         return fail("give a .blend file (or --output-blend)", 2)
+    if bpy.context.mode != "OBJECT" and bpy.context.object is not None:
+        bpy.ops.object.mode_set(mode="OBJECT")
     if not hasattr(bpy.types.Scene, "radiosity"):          # not installed as an extension: use the repo
         if ROOT not in sys.path:
             sys.path.insert(0, ROOT)

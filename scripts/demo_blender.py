@@ -16,6 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import bpy  # noqa: E402
+import bmesh  # noqa: E402  (importable only after bpy)
 import numpy as np  # noqa: E402
 
 import radiosity_addon  # noqa: E402
@@ -38,6 +39,19 @@ def _grid_quad(corners, step):
     idx = np.arange((m + 1) * (n + 1)).reshape(m + 1, n + 1)
     quads = np.stack([idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]], axis=-1).reshape(-1, 4)
     return pts.reshape(-1, 3), quads
+
+
+def _grid_triangle(corners, step):
+    """Split a triangle (3,3) into m^2 triangles, m from its longest edge (so two triangles sharing
+    their longest edge get matching points along it)."""
+    c = np.asarray(corners)
+    m = max(1, int(np.ceil(max(np.linalg.norm(c[k] - c[k - 1]) for k in range(3)) / step)))
+    ij = [(i, j) for i in range(m + 1) for j in range(m + 1 - i)]
+    index = {key: k for k, key in enumerate(ij)}
+    pts = np.array([c[0] + i / m * (c[1] - c[0]) + j / m * (c[2] - c[0]) for i, j in ij])
+    tris = [(index[i, j], index[i + 1, j], index[i, j + 1]) for i, j in ij if i + j < m]
+    tris += [(index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]) for i, j in ij if i + j < m - 1]
+    return pts, np.array(tris)
 
 
 def _material(name, rho, radiance):
@@ -67,13 +81,16 @@ def build_cornell(step):
         verts, quads = [], []
         for f in faces:
             corners = scene.vertices[scene.faces[f]] @ Y_UP_TO_Z_UP.T
-            if len(corners) != 4:
-                raise ValueError(f"Cornell face {f} is not a quad")
-            pts, q = _grid_quad(corners, step)
-            quads.append(q + sum(len(v) for v in verts))
+            pts, q = (_grid_quad if len(corners) == 4 else _grid_triangle)(corners, step)
+            quads.extend((np.asarray(q) + sum(len(v) for v in verts)).tolist())
             verts.append(pts)
         me = bpy.data.meshes.new(name)
-        me.from_pydata(np.concatenate(verts).tolist(), [], np.concatenate(quads).tolist())
+        me.from_pydata(np.concatenate(verts).tolist(), [], quads)
+        bm = bmesh.new()                          # weld the pieces (ceiling strips, the wall's triangles)
+        bm.from_mesh(me)
+        bmesh.ops.remove_doubles(bm, verts=bm.verts, dist=1e-6)
+        bm.to_mesh(me)
+        bm.free()
         f0 = faces[0]
         radiance = scene.emission[f0, 0] / np.pi
         me.materials.append(_material(name, tuple(scene.reflectance[f0]), radiance))
@@ -140,7 +157,7 @@ def main(argv=None):
         return 1
     print(f"demo: {rs.last_summary} (operator total {time.perf_counter() - t:.1f} s)")
     print("mean radiance per surface (W m^-2 sr^-1): radiosity | Cycles reference (references.md; floor: "
-          "the part not under the blocks)")
+          "the part not under the blocks, whose uncut grid blends the covered faces in along the contact lines)")
     for name, ref in REFERENCE.items():
         got = surface_mean(objects[name], exclude=blocks if name == "floor" else ())
         diff = 100 * (got / np.array(ref) - 1)

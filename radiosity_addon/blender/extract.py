@@ -6,7 +6,8 @@ world space of the evaluated, modified meshes is used as is. Colours are linear 
   material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour.
 - emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
   strength S has radiance S*C.
-- lights: point/spot power P W -> PointLight(P*colour); sun strength S W/m^2 -> SunLight(S*colour)
+- lights: point/spot power P W -> PointLight(P*colour) (intensity P/(4 pi); "Normalize" off: P r^2
+  for radius r, P/pi for radius 0, as Cycles does); sun strength S W/m^2 -> SunLight(S*colour)
   travelling along the lamp's -Z; area light of power P and area A -> AreaLight(exitance P/A*colour)
   ("Normalize" on; off: P*colour); world Background colour*strength -> Sky(radiance).
   Every light power is multiplied by 2^exposure and by the blackbody colour when "Temperature" is on.
@@ -169,7 +170,8 @@ def _area_polygon(light, matrix):
         local = [(0.5 * sx * k * math.cos(a), 0.5 * sy * k * math.sin(a)) for a in t]
     else:
         local = [(-sx / 2, -sy / 2), (-sx / 2, sy / 2), (sx / 2, sy / 2), (sx / 2, -sy / 2)]
-    return np.array([tuple(matrix @ Vector((x, y, 0.0))) for x, y in local])
+    corners = np.array([tuple(matrix @ Vector((x, y, 0.0))) for x, y in local])
+    return corners[::-1] if matrix.to_3x3().determinant() < 0 else corners   # mirrored: keep emitting to -Z
 
 
 def convert_light(obj, notes):
@@ -180,6 +182,11 @@ def convert_light(obj, notes):
     if light.type in ("POINT", "SPOT"):
         if light.shadow_soft_size > 0:
             notes.add(f"light '{obj.name}': radius {light.shadow_soft_size:.3g} m treated as a point")
+        if not light.normalize:
+            # measured against Cycles 5.0: without Normalize a sphere lamp of radius r has intensity
+            # P r^2 per steradian (its radiance is P/pi), a radius-0 lamp P/pi; normalized: P/(4 pi)
+            r = light.shadow_soft_size
+            power = power * (4 * math.pi * r * r if r > 0 else 4.0)
         pos = np.array(m.translation)
         if light.type == "SPOT":
             if light.use_square:
@@ -304,6 +311,11 @@ class _Builder:
             ob_eval.to_mesh_clear()
         corner_pos = co[cvert]
         normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
+        # a mirrored object (negative determinant) reverses the winding in world space; Blender and
+        # Cycles keep its normals, so the front is then the clockwise side
+        mirrored = np.linalg.det(np.array(matrix)[:3, :3]) < 0
+        if mirrored:
+            normal = -normal
         part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
                         mat_idx, sharp, matches)
         self.parts.append(part)
@@ -320,6 +332,8 @@ class _Builder:
         if any((r >= 1).any() for r, _ in mat_props):
             self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
         polys, gpoly = _core_faces(corner_pos, cvert + self.n_verts, lstart, ltotal, normal, ok)
+        if mirrored:
+            polys = [p[::-1] for p in polys]
         mats_f = mats[gpoly]
         gpoly = gpoly + self.n_polys
         self.verts.append(co)

@@ -29,6 +29,7 @@ class Job:
         self.options = dict(patch_size=patch_size, form_factors=settings.form_factors, solver=settings.solver,
                             tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair)
         self.result = None
+        self.detail_report = None
         self.warnings = []
         self.seconds = 0.0
 
@@ -63,6 +64,7 @@ class Job:
             if changed:
                 raise BakeError(f"'{part.obj.name}' changed during the bake; nothing was written")
         written = write_result(r, ex, self.attribute_name, self.smooth_angle)
+        self.detail_report = _detail_report(r, ex)
         if self.preview:
             show_preview(context, self.attribute_name, ex.two_sided)
         s = r.stats
@@ -79,6 +81,19 @@ class Job:
         rs["_last_converged"] = bool(s["converged"])
         rs["_last_summary"] = summary
         return summary
+
+
+def _detail_report(result, extracted):
+    """A warning when baked faces hold many patches: the corner attribute keeps only their corners."""
+    per_face = np.bincount(result.patches.face, minlength=extracted.scene.n_faces)
+    written = np.zeros(len(per_face), dtype=bool)
+    for part in extracted.targets:
+        written |= (extracted.face_poly >= part.poly_offset) & (extracted.face_poly < part.poly_offset + part.n_polys)
+    coarse = int((per_face[written] > 4).sum()) // (2 if extracted.two_sided else 1)
+    if not coarse:
+        return None
+    return (f"{coarse} baked face(s) hold more than 4 patches each: the colour attribute keeps only their "
+            "corner values; subdivide those faces to see the detail")
 
 
 class Worker:
@@ -131,6 +146,8 @@ def prepare(context, objects=None):
     """A Job for `objects` (default: the selected objects) with the scene's settings. Raises BakeError
     with a message for the user when the selection or the scene cannot be baked."""
     settings = context.scene.radiosity
+    if context.mode != "OBJECT":
+        raise BakeError("Switch to Object Mode to bake (edit-mode changes are not in the mesh yet)")
     selected = list(context.selected_objects if objects is None else objects)
     if not selected:
         raise BakeError("Nothing selected: select the mesh objects to bake")
@@ -138,6 +155,13 @@ def prepare(context, objects=None):
     if not targets:
         names = ", ".join(f"'{o.name}' ({o.type.lower()})" for o in selected[:5])
         raise BakeError(f"No mesh in the selection ({names}): only meshes can be baked")
+    name = settings.attribute_name or "Radiosity"
+    names = [name] + ([name + "_front", name + "_back"] if settings.two_sided else [])
+    for obj in targets:
+        clash = [n for n in names if n in obj.data.attributes and n not in obj.data.color_attributes]
+        if clash or name.startswith("."):
+            raise BakeError(f"Attribute name '{(clash or [name])[0]}' cannot be used on '{obj.name}': "
+                            "it is taken by a non-colour attribute or reserved; choose another name")
     if settings.output != "COLOR_ATTRIBUTE":
         raise BakeError(f"Output {settings.output!r} is not supported yet")
     try:

@@ -51,7 +51,10 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             return prepare(context)
         except BakeError as exc:
             self._fail(context, str(exc))
-            return None
+        except Exception as exc:           # a bug: report it, keep the traceback for the console
+            traceback.print_exc()
+            self._fail(context, f"Cannot read the scene: {type(exc).__name__}: {exc}")
+        return None
 
     def _finish(self, context, job):
         for text in job.extracted.reports + job.warnings:
@@ -61,6 +64,8 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         except BakeError as exc:
             return self._fail(context, str(exc))
         context.scene.radiosity["_last_error"] = ""
+        if job.detail_report:
+            self.report({"WARNING"}, job.detail_report)
         self.report({"INFO"}, summary)
         return {"FINISHED"}
 

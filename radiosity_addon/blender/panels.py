@@ -54,7 +54,10 @@ class RADIOSITY_PT_stats(bpy.types.Panel):
         col.label(text=f"Patches: {rs.last_patches}")
         col.label(text=f"Time: {rs.last_seconds:.2f} s")
         col.label(text=f"Iterations: {rs.last_iterations}, residual {rs.last_residual:.1e}")
-        col.label(text="Converged" if rs.last_converged else "NOT converged", icon="CHECKMARK" if rs.last_converged else "ERROR")
+        if rs.last_converged:
+            col.label(text="Converged", icon="CHECKMARK")
+        else:
+            col.label(text="NOT converged", icon="ERROR")
 
 
 CLASSES = (RADIOSITY_PT_bake, RADIOSITY_PT_stats)

@@ -23,10 +23,24 @@ PRESETS = {
 }
 
 
+_applying = False
+
+
 def _apply_preset(self, _context):
+    global _applying
     if self.quality in PRESETS:
-        self.auto_patches, self.form_factors, self.solver, self.tolerance, self.rays_per_pair = \
-            PRESETS[self.quality]
+        _applying = True
+        try:
+            self.auto_patches, self.form_factors, self.solver, self.tolerance, self.rays_per_pair = \
+                PRESETS[self.quality]
+        finally:
+            _applying = False
+
+
+def _to_custom(self, _context):
+    """Editing a preset's setting by hand makes the quality Custom."""
+    if not _applying and self.quality != "CUSTOM":
+        self.quality = "CUSTOM"
 
 
 def _stat(key, default):
@@ -44,13 +58,14 @@ class RadiositySettings(bpy.types.PropertyGroup):
         default=0.0, min=0.0, soft_max=10.0, subtype="DISTANCE", unit="LENGTH", precision=3)
     auto_patches: IntProperty(
         name="Target Patches", description="With automatic patch size: about this many patches per side "
-        "over all visible meshes (two-sided bakes use twice as many)", default=400, min=1, soft_max=5000)
-    form_factors: EnumProperty(name="Form Factors", items=FORM_FACTORS, default="raycast")
-    solver: EnumProperty(name="Solver", items=SOLVERS, default="gauss_seidel")
+        "over all visible meshes (two-sided bakes use twice as many)", default=400, min=1, soft_max=5000,
+        update=_to_custom)
+    form_factors: EnumProperty(name="Form Factors", items=FORM_FACTORS, default="raycast", update=_to_custom)
+    solver: EnumProperty(name="Solver", items=SOLVERS, default="gauss_seidel", update=_to_custom)
     tolerance: FloatProperty(name="Tolerance", description="Relative residual at which the solver stops",
-                             default=1e-3, min=1e-8, max=0.5, precision=6)
+                             default=1e-3, min=1e-8, max=0.5, precision=6, update=_to_custom)
     rays_per_pair: IntProperty(name="Rays per Pair", description="Visibility rays per patch pair (Ray Cast)",
-                               default=1, min=1, max=64)
+                               default=1, min=1, max=64, update=_to_custom)
     two_sided: BoolProperty(
         name="Two-Sided", default=True,
         description="Light both sides of every face, as Cycles does (costs about 4x the time). Off: only "

@@ -6,7 +6,7 @@ the patch of its face nearest to it; corners meeting at a vertex are then averag
 area) across every edge that is smooth: not marked sharp, same material, same baked side, and faces
 meeting at less than `smooth_angle`. Elsewhere the values jump, as the light does.
 
-Two-sided bakes (see docs/blender.md) write `name` = per face the brighter of its two sides, plus
+Two-sided bakes (see docs/blender.md) write `name` = per island the brighter of its two sides, plus
 `name_front` (the side the normal points to) and `name_back`; the preview material shows front or back
 as the camera sees them (Geometry > Backfacing).
 """
@@ -38,18 +38,50 @@ def _corner_values(part, side, values, patch_poly, patch_side, centroid):
     return out
 
 
+def _components(n, i, j):
+    """Connected-component label (the smallest member) of n items joined by the pairs (i, j)."""
+    label = np.arange(n)
+    while True:                               # min-label propagation with pointer jumping
+        m = np.minimum(label[i], label[j])
+        new = label.copy()
+        np.minimum.at(new, i, m)
+        np.minimum.at(new, j, m)
+        new = new[new]
+        if np.array_equal(new, label):
+            return label
+        label = new
+
+
+def _edge_partners(part):
+    """For every corner a: the next corner `nxt`, and `b`, the first corner whose edge is a's edge."""
+    L = len(part.corner_vert)
+    nxt = np.arange(L) + 1
+    nxt[part.loop_start + part.loop_total - 1] = part.loop_start
+    order = np.argsort(part.corner_edge, kind="stable")
+    b = order[np.searchsorted(part.corner_edge[order], part.corner_edge)]
+    return nxt, b
+
+
+def islands(part):
+    """(n_polys,) label of each polygon's island: polygons joined by edges along which their
+    orientation agrees (the edge runs opposite ways), so 'front' means the same on a whole island."""
+    if len(part.corner_vert) == 0:
+        return np.zeros(part.n_polys, dtype=np.int64)
+    poly_of = np.repeat(np.arange(part.n_polys), part.loop_total)
+    nxt, b = _edge_partners(part)
+    a = np.arange(len(b))
+    ok = (poly_of[a] != poly_of[b]) & (part.corner_vert[a] == part.corner_vert[nxt[b]])
+    return _components(part.n_polys, poly_of[a[ok]], poly_of[b[ok]])
+
+
 def _smooth(part, side, vals, smooth_angle):
     """Average corner values at shared vertices across smooth edges (see module docstring)."""
     L = len(part.corner_vert)
     if L == 0:
         return vals
     poly_of = np.repeat(np.arange(part.n_polys), part.loop_total)
-    nxt = np.arange(L) + 1
-    nxt[part.loop_start + part.loop_total - 1] = part.loop_start
-    order = np.argsort(part.corner_edge, kind="stable")
-    e_sorted = part.corner_edge[order]
-    first = order[np.searchsorted(e_sorted, part.corner_edge)]   # first loop using the same edge
-    a, b = np.arange(L), first
+    nxt, b = _edge_partners(part)
+    a = np.arange(L)
     pa, pb = poly_of[a], poly_of[b]
     n = part.poly_normal
     ok = ((pa != pb) & ~part.sharp_edge[part.corner_edge] & (part.material_index[pa] == part.material_index[pb])
@@ -60,16 +92,7 @@ def _smooth(part, side, vals, smooth_angle):
     b_at_na = np.where(b_at_a == b, nxt[b], b)
     i = np.concatenate([a, nxt[a]])
     j = np.concatenate([b_at_a, b_at_na])
-    label = np.arange(L)
-    while True:                               # connected components by min-label propagation
-        m = np.minimum(label[i], label[j])
-        new = label.copy()
-        np.minimum.at(new, i, m)
-        np.minimum.at(new, j, m)
-        new = new[new]
-        if np.array_equal(new, label):
-            break
-        label = new
+    label = _components(L, i, j)
     w = part.poly_area[poly_of]
     sums = np.stack([np.bincount(label, weights=vals[:, k] * w, minlength=L) for k in range(3)], 1)
     wsum = np.bincount(label, weights=w, minlength=L)
@@ -95,6 +118,8 @@ def _nearest_patch_values(part, patch_idx, values, centroid, normal):
     the nearest patch (among `patch_idx`) whose normal is within 60 degrees of the face's."""
     from mathutils import kdtree
     mesh = part.obj.data
+    if len(patch_idx) == 0:
+        return np.zeros((len(mesh.loops), 3))
     m = np.array(part.obj.matrix_world)
     co = np.empty(len(mesh.vertices) * 3)
     mesh.vertices.foreach_get("co", co)
@@ -120,6 +145,15 @@ def _nearest_patch_values(part, patch_idx, values, centroid, normal):
     return out
 
 
+def _brighter_side(part, lum, area):
+    """(n_polys,) 0/1: per island, the side with the higher area-weighted mean luminance (front on
+    ties). One choice per island keeps a surface from switching sides face by face."""
+    label = islands(part)
+    mean = [np.bincount(label, weights=lum[:, k], minlength=part.n_polys)
+            / np.maximum(np.bincount(label, weights=area[:, k], minlength=part.n_polys), 1e-300) for k in (0, 1)]
+    return (mean[1] > mean[0] * (1 + 1e-9)).astype(np.int64)[label]
+
+
 def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
     """Write the attributes on every target mesh; returns the list of written object names."""
     patches = result.patches
@@ -129,10 +163,8 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
     n_poly = max(p.poly_offset + p.n_polys for p in extracted.parts)
     key = patch_poly * 2 + patch_side
     w = patches.area
-    lum = np.bincount(key, weights=(values @ LUMINANCE) * w, minlength=2 * n_poly)
-    area = np.bincount(key, weights=w, minlength=2 * n_poly)
-    mean = (lum / np.maximum(area, 1e-300)).reshape(n_poly, 2)
-    brighter = (mean[:, 1] > mean[:, 0] * (1 + 1e-9)).astype(np.int64)
+    lum = np.bincount(key, weights=(values @ LUMINANCE) * w, minlength=2 * n_poly).reshape(n_poly, 2)
+    area = np.bincount(key, weights=w, minlength=2 * n_poly).reshape(n_poly, 2)
     written, meshes = [], set()
     for part in extracted.targets:
         mesh = part.obj.data
@@ -140,7 +172,7 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
             continue
         meshes.add(mesh.name_full)
         sl = slice(part.poly_offset, part.poly_offset + part.n_polys)
-        sides = [("", brighter[sl])]
+        sides = [("", _brighter_side(part, lum[sl], area[sl]))]
         if extracted.two_sided:
             sides += [("_front", np.zeros(part.n_polys, np.int64)), ("_back", np.ones(part.n_polys, np.int64))]
         for suffix, side in sides:

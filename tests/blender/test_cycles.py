@@ -3,7 +3,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, cycles_bake, diffuse_material, face_mean, grid, select_only
+from conftest import attribute, cycles_bake, diffuse_material, emission_material, face_mean, grid, select_only
 
 RHO = (0.5, 0.6, 0.7)
 
@@ -30,6 +30,13 @@ def _side_means(obj, values):
             for axis in range(3) for sign in (-1, 1)}
 
 
+def _by_face_and_vertex(obj, values):
+    """{(polygon, vertex): value} of a corner attribute, independent of the corner order."""
+    me = obj.data
+    cv = [loop.vertex_index for loop in me.loops]
+    return {(p.index, cv[c]): values[c] for p in me.polygons for c in range(p.loop_start, p.loop_start + p.loop_total)}
+
+
 def _mean_of(obj, values, polys):
     me = obj.data
     num = np.zeros(values.shape[1])
@@ -48,13 +55,21 @@ def test_inside_of_default_cube_matches_cycles(addon):
     addon.tolerance = 1e-6
     select_only(room)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours_corners = _by_face_and_vertex(room, attribute(room)[:, :3])
     ours = _side_means(room, attribute(room)[:, :3])
     # Cycles shades both sides; flipping the normals makes its bake look from inside.
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.flip_normals()
     bpy.ops.object.mode_set(mode="OBJECT")
-    ref = _side_means(room, cycles_bake(room, samples=128)[:, :3])
+    cycles = cycles_bake(room, samples=128)[:, :3]
+    ref = _side_means(room, cycles)
+    # corner by corner (flipping reversed the corner order, so match by face and vertex), away from
+    # the room's edges where a corner reads half a patch inwards (docs/blender.md)
+    ref_corners = _by_face_and_vertex(room, cycles)
+    keys = [k for k in ours_corners if (np.abs(room.data.vertices[k[1]].co) > 0.999).sum() < 2]
+    ratio = np.array([ours_corners[k] / ref_corners[k] for k in keys]) - 1
+    assert abs(ratio.mean()) < 0.02 and np.sqrt((ratio ** 2).mean()) < 0.08, (ratio.mean(), ratio.std())
     for key in ours:
         np.testing.assert_allclose(ours[key], ref[key], rtol=0.03, err_msg=f"cube side {key}")
     for k in ours:
@@ -67,6 +82,7 @@ def _light(kind, **props):
     bpy.ops.object.light_add(type=kind, location=props.pop("location", (0, 0, 1)),
                              rotation=props.pop("rotation", (0, 0, 0)))
     lamp = bpy.context.object
+    lamp.scale = props.pop("scale", (1, 1, 1))
     for key, value in props.items():
         setattr(lamp.data, key, value)
     return lamp
@@ -75,10 +91,18 @@ def _light(kind, **props):
 LIGHTS = {
     "point (exposure, colour)": lambda: _light("POINT", location=(0.2, 0.1, 1.0), energy=50.0, exposure=1.0,
                                                color=(1.0, 0.5, 0.25), shadow_soft_size=0.0),
+    "point, not normalized": lambda: _light("POINT", location=(0, 0, 1.0), energy=100.0, shadow_soft_size=0.0,
+                                            normalize=False),
+    "point, not normalized, radius 0.1": lambda: _light("POINT", location=(0, 0, 1.0), energy=100.0,
+                                                        shadow_soft_size=0.1, normalize=False),
     "spot": lambda: _light("SPOT", location=(0.1, 0, 1.0), energy=200.0, spot_size=1.2, spot_blend=0.3,
                            shadow_soft_size=0.0),
     "sun": lambda: _light("SUN", rotation=(0.35, 0.2, 0), energy=3.0),
     "area square": lambda: _light("AREA", location=(0, 0, 0.8), energy=50.0, size=0.5),
+    "area square, object scaled": lambda: _light("AREA", location=(0, 0, 0.8), energy=50.0, size=0.3,
+                                                 scale=(2, 1, 1)),
+    "area square, mirrored": lambda: _light("AREA", location=(0, 0, 0.8), energy=50.0, size=0.5,
+                                            scale=(-1, 1, 1)),
     "area disk": lambda: _light("AREA", location=(0.1, 0, 0.6), rotation=(0.3, 0, 0), energy=50.0,
                                 shape="DISK", size=0.6),
     "area rectangle, not normalized": lambda: _light("AREA", location=(0, 0, 0.7), energy=5.0,
@@ -149,3 +173,21 @@ def test_preview_material_renders_the_baked_radiance(addon, tmp_path):
         values[side] = px.reshape(-1, 4)[:, :3].mean(axis=0)
     np.testing.assert_allclose(values["back"], 0.5 * 2 / np.pi, rtol=1e-3)
     np.testing.assert_allclose(values["front"], 0.0, atol=1e-6)
+
+
+def test_emissive_square_matches_cycles_and_closed_form(addon):
+    """Emission strength S on a unit square 1 m above a unit receiver (rho 0.5): mean B/pi = rho F S,
+    F = 0.199825, in the radiosity bake and in Cycles."""
+    S, rho = 4.0, 0.5
+    grid("Emitter", 1.0, 0, location=(0, 0, 1), rotation=(np.pi, 0, 0),
+         material=emission_material("light", (1, 1, 1), S))
+    receiver = grid("Receiver", 1.0, 15, material=diffuse_material("grey", (rho, rho, rho)))
+    addon.patch_size = 1 / 16
+    select_only(receiver)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours = face_mean(receiver, attribute(receiver))[:3]
+    ref = face_mean(receiver, cycles_bake(receiver, samples=64))[:3]
+    truth = rho * 0.199825 * S
+    print("emitter: radiosity", ours / truth - 1, "Cycles", ref / truth - 1)
+    np.testing.assert_allclose(ref, truth, rtol=0.01)
+    np.testing.assert_allclose(ours, ref, rtol=0.01)

@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, diffuse_material, emission_material, grid, select_only
+from conftest import attribute, corner_positions, diffuse_material, grid, select_only
 from radiosity_addon.blender.job import BakeError, Worker, prepare
 from radiosity_addon.core import Cancelled
 
@@ -141,7 +141,6 @@ def test_only_selected_meshes_are_written_but_all_cast_shadows(addon):
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     assert "Radiosity" not in blocker.data.color_attributes
     L = attribute(plane)[:, 0]
-    from conftest import corner_positions
     x = corner_positions(plane)
     assert L[(np.abs(x[:, :2]) < 0.1).all(axis=1)].max() < 1e-6          # in the shadow
     np.testing.assert_allclose(L[(np.abs(x[:, :2]) > 0.6).any(axis=1)], 0.5 * 2 / math.pi, rtol=1e-6)
@@ -214,7 +213,6 @@ def test_collection_instance_casts_shadow(addon):
     _sun(2.0)
     select_only(plane)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    from conftest import corner_positions
     x = corner_positions(plane)
     L = attribute(plane)[:, 0]
     assert L[(np.abs(x[:, :2]) < 0.1).all(axis=1)].max() < 1e-6
@@ -233,3 +231,54 @@ def test_material_without_nodes_uses_viewport_colour(addon):
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     L = attribute(plane)[:, :3]
     np.testing.assert_allclose(L, np.broadcast_to(np.array([0.25, 0.5, 0.75]) * 2 / math.pi, L.shape), rtol=1e-6)
+
+
+def test_edit_mode_reports(addon):
+    plane = _lit_plane()
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    assert "Object Mode" in addon.last_error
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert bpy.ops.radiosity.bake() == {"FINISHED"} and addon.last_error == ""
+    assert "Radiosity" in plane.data.color_attributes
+
+
+def test_coarse_faces_are_reported(addon):
+    plane = grid("Plane", 1.0, 0, material=diffuse_material("grey", (0.5, 0.5, 0.5)))    # one quad
+    _sun(2.0)
+    select_only(plane)
+    addon.patch_size = 0.1                    # 100 patches on that one face
+    job = prepare(bpy.context)
+    job.run()
+    job.finish(bpy.context)
+    assert job.detail_report and job.detail_report.startswith("1 baked face(s)")
+    addon.patch_size = 2.0
+    job = prepare(bpy.context)
+    job.run()
+    job.finish(bpy.context)
+    assert job.detail_report is None
+
+
+def test_attribute_name_taken_by_other_data_reports(addon):
+    plane = _lit_plane()
+    addon.attribute_name = "position"
+    assert bpy.ops.radiosity.bake() == {"CANCELLED"}
+    assert "position" in addon.last_error and "non-colour" in addon.last_error
+    addon.attribute_name = "GI"
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    assert plane.data.color_attributes.active_color_name == "GI"
+    assert {"GI", "GI_front", "GI_back"} <= set(plane.data.color_attributes.keys())
+
+
+def test_subdivision_surface_modifier(addon):
+    """Subsurf changes the topology: the evaluated (subdivided) surface is baked and each original
+    corner takes its nearest patch; a flat sunlit grid stays uniform."""
+    rho, S = 0.5, 2.0
+    plane = grid("Plane", 1.0, 2, material=diffuse_material("grey", (rho, rho, rho)))
+    plane.modifiers.new("subsurf", "SUBSURF").levels = 2
+    _sun(S)
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    L = attribute(plane)
+    assert len(L) == len(plane.data.loops)
+    np.testing.assert_allclose(L[:, :3], rho * S / math.pi, rtol=1e-6)

@@ -20,8 +20,11 @@ def test_quality_presets_set_settings(addon):
     addon.quality = "FINAL"
     assert (addon.auto_patches, addon.rays_per_pair) == (1500, 4)
     assert abs(addon.tolerance - 1e-5) < 1e-9
+    addon.solver = "jacobi"                   # a hand edit leaves the preset
+    assert addon.quality == "CUSTOM" and addon.solver == "jacobi" and addon.rays_per_pair == 4
     addon.quality = "PREVIEW"
-    assert addon.auto_patches == 400 and addon.rays_per_pair == 1
+    assert addon.auto_patches == 400 and addon.rays_per_pair == 1 and addon.solver == "gauss_seidel"
+    assert addon.quality == "PREVIEW"
 
 
 class _Layout:
@@ -61,3 +64,13 @@ def test_panels_draw(addon):
     panels.RADIOSITY_PT_bake.draw(type("P", (), {"layout": layout})(), bpy.context)
     assert {"patch_size", "form_factors", "solver", "two_sided", "attribute_name"} <= set(layout.props)
     assert "radiosity.bake" in layout.operators
+
+
+def test_importing_the_core_needs_no_bpy():
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+    code = "import sys; import radiosity_addon.core; print('bpy' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "False", r.stdout + r.stderr

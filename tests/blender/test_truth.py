@@ -130,3 +130,36 @@ def test_values_jump_at_creases_and_material_borders(addon):
     for poly in flat.data.polygons:
         corners = Lf[poly.loop_start:poly.loop_start + poly.loop_total]
         np.testing.assert_allclose(corners, (0.8 if poly.material_index else 0.2) * S / math.pi, rtol=1e-6)
+
+
+@pytest.mark.parametrize("two_sided", [False, True])
+def test_mirrored_object_keeps_its_normal_side(addon, two_sided):
+    """Scale (-1, 1, 1) reverses the winding in world space, but Blender's normal stays +Z: the
+    front (normal) side is the one the sun from above lights."""
+    rho, S = 0.5, 2.0
+    plane = grid("Plane", 1.0, 1, material=diffuse_material("grey", (rho, rho, rho)))
+    plane.scale = (-1, 1, 1)
+    _sun(S, (0, 0, 0))
+    addon.two_sided = two_sided
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    name = "Radiosity_front" if two_sided else "Radiosity"
+    np.testing.assert_allclose(attribute(plane, name)[:, :3], rho * S / math.pi, rtol=1e-6)
+
+
+def test_two_sided_choice_is_per_island(addon):
+    """A sunlit floor partly shadowed by a blocker, with a dim sky below: under the blocker the back
+    (seeing the sky) is brighter than the front, yet the floor as a whole keeps its lit front side."""
+    plane = grid("Plane", 2.0, 9, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
+    grid("Blocker", 1.2, 0, location=(0, 0, 0.2), material=diffuse_material("black", (0, 0, 0)))
+    _sun(2.0, (0, 0, 0))
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.1, 0.1, 1)
+    bpy.context.scene.world = world
+    addon.patch_size = 0.25
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    front, back = attribute(plane, "Radiosity_front"), attribute(plane, "Radiosity_back")
+    centre = (np.abs(corner_positions(plane)[:, :2]) < 0.15).all(axis=1)
+    assert (back[centre, 0] > front[centre, 0]).all()          # locally the back is brighter
+    np.testing.assert_array_equal(attribute(plane), front)      # but the island keeps its front
