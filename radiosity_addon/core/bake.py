@@ -144,6 +144,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
         prog(0.02, "probing hemispheres")
         n_probe = max(opts["probe_rays"], opts["sky_rays"]) if scene.lights else opts["probe_rays"]
         escaped, closed = hemisphere_probe(patches, tracer, tri_owner, eps, n_probe, rng)
+        if escaped.any():       # an opening anywhere: a probe can miss a small hole, so no row is
+            closed[:] = False   # trusted to be closed (at rho 0.99 a 0.3% row error costs 30%)
     timings["probe"] = time.perf_counter() - t
 
     rays_per_pair = opts["rays_per_pair"]

@@ -14,8 +14,8 @@ from .sampling import cosine_directions, random_points, stratified_points, to_wo
 def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
     """Cosine-weighted rays from random points of each patch: (escaped fraction, closed mask).
 
-    closed[i] is True when (nearly) every ray hit the front face of some patch: the hemisphere is
-    closed (see transport.CLOSED_LOSS)."""
+    closed[i] is True when no ray escaped and (nearly) every ray hit a front face: the hemisphere
+    is closed (see transport.CLOSED_LOSS)."""
     P = len(patches)
     escaped = np.zeros(P)
     closed = np.zeros(P, dtype=bool)
@@ -32,7 +32,7 @@ def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
         j = tri_owner[np.maximum(prim, 0)]
         front = hit & (np.einsum("prc,prc->pr", d, patches.normal[j]) < 0)
         escaped[idx] = (~hit).mean(axis=1)
-        closed[idx] = (~front).mean(axis=1) <= CLOSED_LOSS
+        closed[idx] = hit.all(axis=1) & ((~front).mean(axis=1) <= CLOSED_LOSS)
     return escaped, closed
 
 

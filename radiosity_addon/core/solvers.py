@@ -156,6 +156,11 @@ def solve_direct(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=None, callback
         M[np.diag_indices(P)] += 1.0
         B[:, c] = np.linalg.solve(M, e[:, c])
         del M
+    if (e >= 0).all() and (F >= 0).all() and B.min() < -1e-9 * max(np.abs(B).max(), 1e-300):
+        raise SolverDiverged(
+            f"direct: the exact solution has negative radiosity (min {B.min():.3g}): the spectral radius "
+            "of R F is above 1, so the system describes no physical equilibrium; form factors are "
+            "overestimated (row sums above 1) or reflectance is too close to 1")
     try:
         mon.step(1, residual(F, rho, e, B), B)
     except _Stop:

@@ -19,10 +19,9 @@ from .errors import SceneTooLarge
 #: transposed copy (contiguous columns for shooting).
 PEAK_BYTES_PER_ENTRY = {"direct": 4 + 4 + 8, "southwell": 4 + 4 + 4}
 DEFAULT_PEAK_BYTES = 4 + 4
-#: A patch counts as closed (its row is normalised to sum 1) when at most this fraction of its
-#: probe rays (or hemicube weight) escapes or hits a back face. Rays that graze an edge exactly
-#: can slip through or hit a back face in a watertight scene; a true opening this small changes
-#: the row sum by at most this much.
+#: A patch counts as closed (its row is normalised to sum 1) when none of its probe rays (or
+#: hemicube pixels) escapes the scene and at most this fraction hits a back face: a ray that
+#: grazes an edge exactly can hit the back of the face behind it in a watertight scene.
 CLOSED_LOSS = 0.005
 
 
@@ -93,35 +92,40 @@ class Transport:
         return self.F.nbytes
 
 
-def symmetrize(F, area):
-    """In place: F <- (A F + (A F)^T) / (2 A), the reciprocal average of both directions."""
-    a = area.astype(np.float32)[:, None]
-    F *= a
-    F += F.T.copy()
-    F *= 0.5
-    F /= a
+def symmetrize(F, area, block=1024):
+    """In place: make F reciprocal by combining both estimates of G_ij = A_i F_ij = A_j F_ji.
+
+    A ray-sampled F_ij (hemicube, Monte Carlo) has a variance of about A_i G_ij / N as an estimate
+    of G_ij, so the inverse-variance mean trusts the smaller patch, whose rays hit the bigger one
+    often: G_ij = A_i A_j (F_ij + F_ji) / (A_i + A_j). For equal areas this is the plain mean."""
+    a = area.astype(np.float32)
+    S = F + F.T
+    for s in range(0, len(a), block):
+        t = min(len(a), s + block)
+        np.multiply(S[s:t], a[None, :] / (a[s:t, None] + a[None, :]), out=F[s:t])
     return F
 
 
-def balance(F, area, closed, iterations=200, tol=1e-6):
-    """Symmetric scaling G <- D G D (G = A F, so reciprocity is kept) until rows of `closed` patches
-    sum to 1 and no row sums above 1. Returns (max row-sum change, iterations used).
+def balance(F, area, target, iterations=200, tol=1e-6):
+    """Symmetric scaling F_ij <- d_i F_ij d_j (so A_i F_ij stays symmetric: reciprocity is kept)
+    until rows with a finite `target` sum to it and no row sums above 1.
+    Returns (max row-sum change, iterations used).
 
-    closed: (P,) bool, patches whose whole hemisphere sees scene surfaces (front faces)."""
-    a = area.astype(np.float64)
-    d = np.ones(len(a))
+    target: (P,) wanted row sums, NaN where a row is free (then only capped at 1). Closed patches
+    want 1; ray-sampled methods want each row's own hit fraction, which symmetrize() perturbs."""
+    target = np.minimum(np.asarray(target, dtype=np.float64), 1.0)
+    fixed = np.isfinite(target)
+    d = np.ones(len(area))
     s0 = F.sum(axis=1, dtype=np.float64)
     s = s0.copy()
     used = 0
     for used in range(1, iterations + 1):
-        need = closed | (s > 1.0)
-        err = np.abs(s[need] - 1.0).max() if need.any() else 0.0
+        want = np.where(fixed, target, np.where(s > 1.0, 1.0, s))
+        err = np.abs(s - want).max() if len(s) else 0.0
         if err < tol:
             break
-        step = np.ones_like(d)
-        step[need] = 1.0 / np.sqrt(np.maximum(s[need], 1e-30))
+        step = np.sqrt(np.where((s > 0) & (want > 0), want / np.maximum(s, 1e-30), 1.0))
         d *= step
-        # row sums of D F' D with F'_ij = F_ij, scaled: s_i = d_i * sum_j F_ij d_j * (A_j/A_j)
         s = d * (F @ d.astype(np.float32)).astype(np.float64)
     if not np.allclose(d, 1.0):
         df = d.astype(np.float32)

@@ -6,7 +6,8 @@
 - "hemicube":  Cohen & Greenberg's hemicube at the patch centroid (rays through pixel centres).
 - "montecarlo": cosine-weighted hemisphere rays from random points on each patch.
 
-All results are made reciprocal and row-balanced (transport.symmetrize / transport.balance).
+All results are made reciprocal and row-balanced (transport.symmetrize / transport.balance): no row
+sums above 1; rows of closed patches sum to 1; ray-sampled rows keep their own hit fraction.
 """
 import warnings
 
@@ -35,23 +36,53 @@ def compute_transport(method, patches, scale, eps, progress, tracer=None, tri_ow
         F, s = pair_form_factors(patches, scale, progress, vis, rays_per_pair, seed)
         if closed is None:
             closed = np.zeros(P, dtype=bool)
-    elif method == "hemicube":
-        F, closed, s = hemicube_form_factors(patches, tracer, tri_owner, eps, hemicube_resolution, progress)
-        symmetrize(F, patches.area)
+        target = np.where(closed, 1.0, np.nan)
     else:
-        rng = np.random.default_rng([seed, 11])
-        F, closed, s = montecarlo_form_factors(patches, tracer, tri_owner, eps, rays_per_patch, rng, progress)
+        if method == "hemicube":
+            F, closed, s = hemicube_form_factors(patches, tracer, tri_owner, eps, hemicube_resolution, progress)
+        else:
+            rng = np.random.default_rng([seed, 11])
+            F, closed, s = montecarlo_form_factors(patches, tracer, tri_owner, eps, rays_per_patch, rng,
+                                                   progress)
+        # A row's hit fraction h is its own best estimate of its sum, which symmetrize() perturbs;
+        # hold a row to it where it is precise (relative standard error sqrt((1-h)/(h N)) <= 1%).
+        hits = F.sum(axis=1, dtype=np.float64)
+        rel_err = np.sqrt((1 - np.minimum(hits, 1)) / (np.maximum(hits, 1e-12) * s["rays_per_patch"]))
+        target = np.where(closed, 1.0, np.where(rel_err <= 0.01, hits, np.nan))
         symmetrize(F, patches.area)
     stats.update(s)
     raw = F.sum(axis=1, dtype=np.float64)
     stats["row_sum_raw_max"] = float(raw.max())
-    excess = raw.max() - 1.0
-    if method == "analytic" and excess > 0.02:
-        warnings.warn(
-            f"analytic form factors ignore occlusion, and here some rows sum to {raw.max():.4f} > 1: "
-            "surfaces hide each other in this scene. They were scaled down to 1; use "
-            "form_factors='raycast' for correct shadows", RadiosityWarning, stacklevel=3)
-    change, iters = balance(F, patches.area, closed)
+    if method == "analytic":
+        blocked = _blocked_fraction(F, patches, tracer, eps, seed) if tracer is not None else 0.0
+        stats["blocked_fraction"] = blocked
+        if blocked > 0.01 or raw.max() > 1.02:
+            warnings.warn(
+                f"analytic form factors ignore occlusion, but surfaces hide each other here ({blocked:.1%} "
+                f"of the exchanged light is blocked, rows sum up to {raw.max():.3f}): light leaks "
+                "through walls; use form_factors='raycast'", RadiosityWarning, stacklevel=3)
+    change, iters = balance(F, patches.area, target)
     stats.update(row_sum_max=float(F.sum(axis=1).max()), row_sum_min=float(F.sum(axis=1).min()),
                  closed_patches=int(closed.sum()), balance_change=change, balance_iterations=iters)
     return Transport(F, patches.area, method, stats)
+
+
+def _blocked_fraction(F, patches, tracer, eps, seed, rows=64, per_row=64):
+    """Share of the exchanged light (weighted by A_i F_ij) that rays find blocked, estimated on up
+    to rows x per_row random pairs: tells whether ignoring occlusion is safe."""
+    rng = np.random.default_rng([seed, 13])
+    P = len(patches)
+    pick = rng.choice(P, size=min(rows, P), replace=False)
+    r_list, s_list = [], []
+    for i in pick:
+        j = np.flatnonzero(F[i])
+        if j.size:
+            j = rng.choice(j, size=min(per_row, j.size), replace=False)
+            r_list.append(np.full(j.size, i))
+            s_list.append(j)
+    if not r_list:
+        return 0.0
+    r, s = np.concatenate(r_list), np.concatenate(s_list)
+    w = F[r, s].astype(np.float64) * patches.area[r]
+    vis = make_visibility(tracer, patches, eps)(None, r, s, rng)
+    return float((w * (1 - vis)).sum() / w.sum())

@@ -27,7 +27,8 @@ def montecarlo_form_factors(patches, tracer, tri_owner, eps, rays_per_patch, rng
         hit = prim >= 0
         j = np.where(hit, tri_owner[np.maximum(prim, 0)], 0)
         front = hit & (np.einsum("ij,ij->i", d.reshape(-1, 3), patches.normal[j]) < 0)
-        closed[idx] = np.bincount(rows[~front], minlength=len(idx)) <= CLOSED_LOSS * n_rays
+        escaped = np.bincount(rows[~hit], minlength=len(idx))
+        closed[idx] = (escaped == 0) & (np.bincount(rows[~front], minlength=len(idx)) <= CLOSED_LOSS * n_rays)
         counts = np.bincount(rows[front] * P + j[front], minlength=len(idx) * P)
         F[i0:i1] = (counts.reshape(len(idx), P) / n_rays).astype(np.float32)
         progress(i1 / P, "form factors (Monte Carlo)")
