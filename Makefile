@@ -4,7 +4,12 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv demo test test-core bench extension clean
+VENV42 := .venv42
+STAMP42 := $(VENV42)/.installed
+# Blender 4.2 LTS smoke suite: register, bake small scenes against closed forms, operator behaviour
+SMOKE42 := tests/blender/test_register.py tests/blender/test_truth.py tests/blender/test_operator.py
+
+.PHONY: venv demo test test-50 test-42 test-core bench extension clean
 
 venv: $(STAMP)
 
@@ -16,8 +21,19 @@ $(STAMP): requirements.txt
 demo: $(STAMP)
 	$(PY) scripts/demo_blender.py --out out
 
-test: $(STAMP)
+# Everything on Blender 5.0 (bpy 5.0.1), then the smoke suite on Blender 4.2 LTS.
+test: test-50 test-42
+
+test-50: $(STAMP)
 	$(PY) -m pytest -q tests
+
+$(STAMP42): requirements-42.txt
+	$(PYTHON) -m venv $(VENV42)
+	$(VENV42)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-42.txt
+	touch $(STAMP42)
+
+test-42: $(STAMP42)
+	$(VENV42)/bin/python -m pytest -q -p no:cacheprovider $(SMOKE42)
 
 test-core: $(STAMP)
 	$(PY) -m pytest -q tests/core
@@ -49,4 +65,4 @@ extension: $(STAMP) $(WHEELS)
 	$(PY) $(BLENDER_EXT) build --source-dir build/extension --output-dir dist --split-platforms
 
 clean:
-	rm -rf out dist .pytest_cache
+	rm -rf out dist build .pytest_cache

@@ -153,8 +153,9 @@ def material_properties(mat, notes):
 
 # --------------------------------------------------------------------------- lights and world
 def _light_colour(light):
-    c = np.array(light.color[:3], dtype=np.float64) * 2.0 ** light.exposure
-    if light.use_temperature:
+    # exposure, temperature and normalize appeared after Blender 4.2: absent means 0 / off / on
+    c = np.array(light.color[:3], dtype=np.float64) * 2.0 ** getattr(light, "exposure", 0.0)
+    if getattr(light, "use_temperature", False):
         c = c * np.array(light.temperature_color[:3])
     return c
 
@@ -182,7 +183,7 @@ def convert_light(obj, notes):
     if light.type in ("POINT", "SPOT"):
         if light.shadow_soft_size > 0:
             notes.add(f"light '{obj.name}': radius {light.shadow_soft_size:.3g} m treated as a point")
-        if not light.normalize:
+        if not getattr(light, "normalize", True):
             # measured against Cycles 5.0: without Normalize a sphere lamp of radius r has intensity
             # P r^2 per steradian (its radiance is P/pi), a radius-0 lamp P/pi; normalized: P/(4 pi)
             r = light.shadow_soft_size
@@ -206,7 +207,7 @@ def convert_light(obj, notes):
             return None
         if light.spread < math.pi - 1e-3:
             notes.add(f"area light '{obj.name}': spread is ignored (full 180 degrees)")
-        exitance = power / area if light.normalize else power
+        exitance = power / area if getattr(light, "normalize", True) else power
         return AreaLight(corners, exitance)
     return None
 

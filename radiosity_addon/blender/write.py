@@ -196,6 +196,8 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
 def preview_material(name="Radiosity", two_sided=True):
     """Emission (strength 1) of the baked attribute: renders exactly the baked radiance B/pi."""
     mat = bpy.data.materials.get(PREVIEW_MATERIAL) or bpy.data.materials.new(PREVIEW_MATERIAL)
+    if mat.node_tree is None:          # Blender 4.2: node trees are opt-in (5.0 always has one)
+        mat.use_nodes = True
     tree = mat.node_tree
     tree.nodes.clear()
     out = tree.nodes.new("ShaderNodeOutputMaterial")

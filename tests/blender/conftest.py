@@ -23,8 +23,16 @@ def addon():
     radiosity_addon.unregister()
 
 
-def diffuse_material(name, color):
+def new_material(name):
+    """A material with a node tree: Blender 5 always has one; 4.2 needs use_nodes switched on."""
     mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    return mat
+
+
+def diffuse_material(name, color):
+    mat = new_material(name)
     tree = mat.node_tree
     tree.nodes.clear()
     out = tree.nodes.new("ShaderNodeOutputMaterial")
@@ -35,7 +43,7 @@ def diffuse_material(name, color):
 
 
 def emission_material(name, color, strength):
-    mat = bpy.data.materials.new(name)
+    mat = new_material(name)
     tree = mat.node_tree
     tree.nodes.clear()
     out = tree.nodes.new("ShaderNodeOutputMaterial")

@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, corner_positions, diffuse_material, grid, select_only
+from conftest import attribute, corner_positions, diffuse_material, grid, new_material, select_only
 from radiosity_addon.blender.job import BakeError, Worker, prepare
 from radiosity_addon.core import Cancelled
 
@@ -149,7 +149,7 @@ def test_only_selected_meshes_are_written_but_all_cast_shadows(addon):
 def test_modifier_and_material_conversions(addon):
     """Evaluated mesh (array modifier), Principled Base Color, image texture average, Emission."""
     plane = grid("Plane", 1.0, 1)
-    mat = bpy.data.materials.new("principled")
+    mat = new_material("principled")
     bsdf = mat.node_tree.nodes["Principled BSDF"]
     img = bpy.data.images.new("tex", 4, 4, float_buffer=True)
     px = np.zeros((16, 4), dtype=np.float32)
@@ -223,7 +223,8 @@ def test_material_without_nodes_uses_viewport_colour(addon):
     """Blender 5 materials always have a node tree (use_nodes is a no-op); one without an output node
     falls back to the viewport colour material.diffuse_color."""
     mat = bpy.data.materials.new("flat")
-    mat.node_tree.nodes.clear()
+    if mat.node_tree is not None:          # Blender 4.2 materials start without nodes
+        mat.node_tree.nodes.clear()
     mat.diffuse_color = (0.25, 0.5, 0.75, 1.0)
     plane = grid("Plane", 1.0, 1, material=mat)
     _sun(2.0)

@@ -5,7 +5,8 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, corner_positions, diffuse_material, emission_material, face_mean, grid, select_only
+from conftest import (attribute, corner_positions, diffuse_material, emission_material, face_mean, grid,
+                      new_material, select_only)
 
 
 def _sun(strength, rotation):
@@ -83,7 +84,7 @@ def test_emitter_back_side_emits_when_two_sided(addon):
     """Cycles emits from both sides: an emitter facing away from the receiver still lights it.
     Principled emission (black base): radiance S * colour."""
     rho, S = 0.5, 4.0
-    mat = bpy.data.materials.new("principled light")
+    mat = new_material("principled light")
     bsdf = mat.node_tree.nodes["Principled BSDF"]
     bsdf.inputs["Base Color"].default_value = (0, 0, 0, 1)
     bsdf.inputs["Emission Color"].default_value = (1.0, 0.5, 0.25, 1)
@@ -154,6 +155,8 @@ def test_two_sided_choice_is_per_island(addon):
     grid("Blocker", 1.2, 0, location=(0, 0, 0.2), material=diffuse_material("black", (0, 0, 0)))
     _sun(2.0, (0, 0, 0))
     world = bpy.data.worlds.new("World")
+    if world.node_tree is None:            # Blender 4.2: node trees are opt-in
+        world.use_nodes = True
     world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.1, 0.1, 1)
     bpy.context.scene.world = world
     addon.patch_size = 0.25
