@@ -139,12 +139,4 @@ class RADIOSITY_OT_clear_preview(bpy.types.Operator):
 
 CLASSES = (RADIOSITY_OT_bake, RADIOSITY_OT_clear_preview)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -62,12 +62,4 @@ class RADIOSITY_PT_stats(bpy.types.Panel):
 
 CLASSES = (RADIOSITY_PT_bake, RADIOSITY_PT_stats)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)
