@@ -19,7 +19,7 @@ from radiosity_addon.core.scenes import cornell_box  # noqa: E402
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out", help="output folder (default: out)")
-    ap.add_argument("--patch-size", type=float, default=0.024, help="patch edge in metres (default 0.024)")
+    ap.add_argument("--patch-size", type=float, default=0.02, help="patch edge in metres (default 0.02: about 5,000 patches)")
     ap.add_argument("--form-factors", default="raycast")
     ap.add_argument("--solver", default="gauss_seidel")
     args = ap.parse_args(argv)
