@@ -1,4 +1,4 @@
-# Targets: make demo | make test | make bench | make extension
+# Targets: make demo | make test | make bench | make extension (and demo-core, test-50, test-42, test-core)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -9,7 +9,7 @@ STAMP42 := $(VENV42)/.installed
 # Blender 4.2 LTS smoke suite: register, bake small scenes against closed forms, operator behaviour
 SMOKE42 := tests/blender/test_register.py tests/blender/test_truth.py tests/blender/test_operator.py
 
-.PHONY: venv demo test test-50 test-42 test-core bench extension clean
+.PHONY: venv demo demo-core test test-50 test-42 test-core bench extension clean
 
 venv: $(STAMP)
 
@@ -20,6 +20,9 @@ $(STAMP): requirements.txt
 
 demo: $(STAMP)
 	$(PY) scripts/demo_blender.py --out out
+
+demo-core: $(STAMP)
+	$(PY) scripts/demo.py --out out
 
 # Everything on Blender 5.0 (bpy 5.0.1), then the smoke suite on Blender 4.2 LTS.
 test: test-50 test-42
