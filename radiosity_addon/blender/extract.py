@@ -3,7 +3,8 @@
 Units: Blender units are taken as metres, as Cycles does (the scene's unit scale is ignored); the
 world space of the evaluated, modified meshes is used as is. Colours are linear RGB (Blender's scene-linear space).
 - reflectance: Principled BSDF Base Color x (1 - Metallic) x (1 - Transmission), Diffuse BSDF Color,
-  material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour.
+  material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour,
+  and on the Base Color of a UV-mapped mesh -> its mean over each face's UV area.
 - emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
   strength S has radiance S*C.
 - lights: point/spot power P W -> PointLight(P*colour) (intensity P/(4 pi); "Normalize" off: P r^2
@@ -96,6 +97,62 @@ def _socket_color(socket, notes):
             return np.array(node.outputs[0].default_value[:3], dtype=np.float64)
         notes.add(f"a '{node.name}' node drives '{socket.name}': its unlinked value is used")
     return np.array(socket.default_value[:3], dtype=np.float64)
+
+
+def base_color_image(mat):
+    """The Image Texture driving the Base Color (Principled) or Color (Diffuse) of the shader on a
+    material's output, or None. Its per-face average replaces the image mean in extract()."""
+    tree = getattr(mat, "node_tree", None) if mat is not None else None
+    if tree is None:
+        return None
+    outs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
+    out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)
+    if out is None or not out.inputs["Surface"].is_linked:
+        return None
+    shader = out.inputs["Surface"].links[0].from_node
+    name = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}.get(shader.type)
+    sock = shader.inputs[name] if name else None
+    if sock is None or not sock.is_linked:
+        return None
+    node = sock.links[0].from_node
+    if node.type != "TEX_IMAGE" or node.image is None or node.inputs["Vector"].is_linked:
+        return None
+    return node.image if node.image.size[0] * node.image.size[1] > 0 else None
+
+
+def _image_texels(image):
+    """(H, W, 3) linear RGB texels of an image."""
+    w, h = image.size
+    px = np.empty(w * h * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    rgb = px.reshape(h, w, image.channels)[..., :3].astype(np.float64)
+    if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
+        rgb = _srgb_to_linear(rgb)
+    return rgb
+
+
+#: Barycentric sample points per triangle of a face's UV fan: the centroid and six around it, all strictly
+#: inside (a point on an edge would read the neighbouring texel).
+_BARY = np.array([[1, 1, 1], [4, 1, 1], [1, 4, 1], [1, 1, 4], [1, 3, 3], [3, 1, 3], [3, 3, 1]], float)
+_BARY /= _BARY.sum(axis=1, keepdims=True)
+
+
+def face_texture_means(texels, uv, loop_start, loop_total, polys):
+    """Mean texel colour (len(polys),3) over each polygon's UV area: 7 points per fan triangle,
+    weighted by the triangle's UV area, nearest texel, repeat wrapping (the Image Texture default)."""
+    n = loop_total[polys] - 2
+    tri_poly = np.repeat(np.arange(len(polys)), n)
+    k = np.arange(len(tri_poly)) - np.repeat(np.cumsum(n) - n, n) + 1
+    first = loop_start[polys][tri_poly]
+    a, b, c = uv[first], uv[first + k], uv[first + k + 1]
+    w = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    pts = _BARY[None, :, :1] * a[:, None] + _BARY[None, :, 1:2] * b[:, None] + _BARY[None, :, 2:] * c[:, None]
+    h, wd = texels.shape[:2]
+    col = texels[(np.floor(pts[..., 1] * h).astype(np.int64) % h),
+                 (np.floor(pts[..., 0] * wd).astype(np.int64) % wd)].mean(axis=1)       # (T,3)
+    w = np.where(w.sum() > 0, w, 1.0) + 1e-300
+    num = np.stack([np.bincount(tri_poly, weights=col[:, j] * w, minlength=len(polys)) for j in range(3)], 1)
+    return num / np.bincount(tri_poly, weights=w, minlength=len(polys))[:, None]
 
 
 def _socket_value(socket, notes):
@@ -308,6 +365,13 @@ class _Builder:
                                            and len(mesh.loops) == len(obj.data.loops))
             slots = [s.material for s in ob_eval.material_slots]
             mat_props = [material_properties(m, self.notes) for m in slots] or [material_properties(None, self.notes)]
+            images = [base_color_image(m) for m in slots]
+            uv = None
+            if any(images) and mesh.uv_layers.active is not None:
+                uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
+                mesh.uv_layers.active.data.foreach_get("uv", uv)
+                uv = uv.reshape(-1, 2)
+                texels = {id(im): _image_texels(im) for im in images if im is not None}
         finally:
             ob_eval.to_mesh_clear()
         corner_pos = co[cvert]
@@ -332,6 +396,17 @@ class _Builder:
         e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
         if any((r >= 1).any() for r, _ in mat_props):
             self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
+        r_poly = r_obj[mats]
+        if uv is not None:     # image textures on Base Color: their mean over each face's UV area
+            for m, image in enumerate(images):
+                sel = np.flatnonzero(mats == m) if image is not None else ()
+                if len(sel):
+                    mean = image_mean(image)
+                    scale = np.divide(r_obj[m], mean, out=np.zeros(3), where=mean > 0)
+                    face = face_texture_means(texels[id(image)], uv, lstart, ltotal, sel)
+                    r_poly[sel] = np.clip(face * scale, 0.0, MAX_REFLECTANCE)
+        elif any(images):
+            self.notes.add(f"'{label}' has an image texture but no UV map: the image's mean colour is used")
         polys, gpoly = _core_faces(corner_pos, cvert + self.n_verts, lstart, ltotal, normal, ok)
         if mirrored:
             polys = [p[::-1] for p in polys]
@@ -340,7 +415,7 @@ class _Builder:
         self.verts.append(co)
         for side in ((0, 1) if self.two_sided else (0,)):
             self.faces.extend(p if side == 0 else p[::-1] for p in polys)
-            self.rho.append(r_obj[mats_f])
+            self.rho.append(r_poly[gpoly - self.n_polys])
             self.emit.append(e_obj[mats_f])
             self.face_poly.append(gpoly)
             self.face_side.append(np.full(len(gpoly), side))

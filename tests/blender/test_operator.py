@@ -154,8 +154,9 @@ def test_modifier_and_material_conversions(addon):
     img = bpy.data.images.new("tex", 4, 4, float_buffer=True)
     px = np.zeros((16, 4), dtype=np.float32)
     px[:, 3] = 1
-    px[:8, :3] = (0.2, 0.4, 0.6)
-    px[8:, :3] = (0.4, 0.6, 0.8)                 # mean (0.3, 0.5, 0.7)
+    rows = np.arange(16) // 4
+    px[rows % 2 == 0, :3] = (0.2, 0.4, 0.6)     # texel rows alternate, so each of the 2 x 2 faces
+    px[rows % 2 == 1, :3] = (0.4, 0.6, 0.8)     # covers both colours: its mean is (0.3, 0.5, 0.7)
     img.pixels.foreach_set(px.ravel())
     tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
     tex.image = img

@@ -166,3 +166,31 @@ def test_two_sided_choice_is_per_island(addon):
     centre = (np.abs(corner_positions(plane)[:, :2]) < 0.15).all(axis=1)
     assert (back[centre, 0] > front[centre, 0]).all()          # locally the back is brighter
     np.testing.assert_array_equal(attribute(plane), front)      # but the island keeps its front
+
+
+def test_image_texture_is_averaged_over_each_face(addon):
+    """A 2 x 2 texel float image on Base Color over a 2 x 2 grid (UVs span the image): each quad's
+    reflectance is its own texel, not the image mean. Corners at the grid's outer corners belong to
+    one face only, so they read rho_texel * S / pi exactly."""
+    texels = np.array([[[0.8, 0.1, 0.1], [0.1, 0.8, 0.1]],          # row v = 0: u = 0, u = 1
+                       [[0.1, 0.1, 0.8], [0.6, 0.6, 0.6]]])         # row v = 1
+    image = bpy.data.images.new("texels", 2, 2, float_buffer=True)
+    image.pixels.foreach_set(np.concatenate([texels, np.ones((2, 2, 1))], axis=2).ravel().astype(np.float32))
+    mat = new_material("textured")
+    tree = mat.node_tree
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Metallic"].default_value = 0.0
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    tex.interpolation = "Closest"
+    tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    plane = grid("Plane", 2.0, 1, material=mat)
+    S = 2.0
+    _sun(S, (0, 0, 0))
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    L, pos = attribute(plane)[:, :3], corner_positions(plane)
+    for (x, y), (row, col) in {(-1, -1): (0, 0), (1, -1): (0, 1), (-1, 1): (1, 0), (1, 1): (1, 1)}.items():
+        at = np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-6) & (np.abs(pos[:, 1] - y) < 1e-6))
+        assert at.size == 1
+        np.testing.assert_allclose(L[at[0]], texels[row, col] * S / math.pi, rtol=1e-6)
