@@ -1,6 +1,6 @@
 """Headline benchmark (`make bench`): the Cornell box at about 5,000 patches, raycast + Gauss-Seidel.
 
-    .venv/bin/python bench/bench_cornell.py [--patch-size 0.024] [--mathutils] [--json PATH]
+    .venv/bin/python bench/bench_cornell.py [--patch-size 0.02] [--mathutils] [--json PATH]
 
 Prints each stage's time, the total, rays cast, peak memory, the solver's iterations, and the error
 of the per-surface mean radiance (B / pi) against the Cycles reference means (bench/common.py).
@@ -32,6 +32,7 @@ def headline(patch_size, form_factors, solver, tolerance):
           f"solver {solver} to {tolerance:g}; {os.cpu_count()} CPUs, {platform.processor() or platform.machine()}")
     for stage, t in st["timings"].items():
         print(f"  {stage:<14} {t:8.3f} s")
+    print(f"  cpu time       {st['cpu_seconds']:8.3f} s (all threads; load average {os.getloadavg()[0]:.2f})")
     print(f"  rays           {st['rays']:,}")
     print(f"  peak memory    {st['peak_rss_bytes'] / 2**20:.0f} MiB (F matrix {st['transport_bytes'] / 2**20:.0f} MiB)")
     print(f"  solver         {st['iterations']} iterations, residual {st['residual']:.2e}, "
@@ -48,7 +49,8 @@ def headline(patch_size, form_factors, solver, tolerance):
     for w in warns:
         print(f"  warning: {w}")
     return {"patch_size": patch_size, "form_factors": form_factors, "solver": solver, "tolerance": tolerance,
-            "n_patches": st["n_patches"], "timings": st["timings"], "rays": st["rays"],
+            "n_patches": st["n_patches"], "timings": st["timings"], "cpu_seconds": st["cpu_seconds"],
+            "load_average": os.getloadavg()[0], "rays": st["rays"],
             "peak_rss_bytes": st["peak_rss_bytes"], "iterations": st["iterations"], "residual": st["residual"],
             "means": {k: v.tolist() for k, v in means.items()}, "error_rms": rms, "error_max": mx,
             "error_per_surface": per_surface, "warnings": warns}

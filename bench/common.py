@@ -47,8 +47,9 @@ CYCLES_REFERENCE = {
 }
 SURFACES = tuple(CYCLES_REFERENCE)
 
-#: The headline configuration (about 5,000 patches).
-HEADLINE_PATCH_SIZE = 0.024
+#: The headline configuration: about 5,000 patches (5,080 with the Cornell box of core commit 6d96593;
+#: 0.024 m gave 5,144 while the bent red wall was split into two triangles, 3,518 since).
+HEADLINE_PATCH_SIZE = 0.020
 
 
 # ------------------------------------------------------------------ closed forms (Howell's catalog)
@@ -130,12 +131,15 @@ def means_error(means, reference=None):
 
 
 def quiet_bake(scene, **kwargs):
-    """bake() with RadiosityWarnings captured; returns (result, seconds, [warning messages])."""
+    """bake() with RadiosityWarnings captured; returns (result, wall seconds, [warning messages]).
+    result.stats["cpu_seconds"] is the process CPU time of the bake (all threads): less sensitive
+    than wall time to other processes sharing the machine."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         result = bake(scene, **kwargs)
         seconds = time.perf_counter() - t
+        result.stats["cpu_seconds"] = time.process_time() - c
     return result, seconds, [str(w.message) for w in caught if "non-planar" not in str(w.message)]
 
 

@@ -138,9 +138,10 @@ class CyclesCornell:
         for o in targets:
             o.select_set(True)
         bpy.context.view_layer.objects.active = targets[0]
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         bpy.ops.object.bake(type="COMBINED")
         seconds = time.perf_counter() - t
+        self.last_cpu_seconds = time.process_time() - c
         values = {}
         means = {}
         for name, o in self.objects.items():

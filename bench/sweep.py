@@ -10,7 +10,8 @@ Sections (each writes rows to docs/bench/sweep.json and docs/bench/<section>.csv
   solvers   residual vs iterations and vs seconds for every solver, closed box with occluders, rho 0.5/0.9/0.99
   cycles    Cycles vertex bakes of the same box at increasing sample counts, same machine, same run
   elements  error vs number of patches (uniform subdivision; REFINEMENTS is the hook for adaptive ones)
-The default run takes a few minutes on 2 cores; --long adds big sample counts and fine resolutions.
+The default run takes a few minutes on 2 cores; --long adds big sample counts and fine resolutions
+(about 20 minutes) and writes docs/bench/*_long.{json,csv} (charts: --long --charts-only).
 Timings are wall-clock seconds of bake() (or of Cycles' bake call) on this machine; the load average
 at the start is recorded, because other processes share the CPUs.
 """
@@ -54,7 +55,7 @@ def closed_form_configs(long):
     return cfg
 
 
-CORNELL_PATCH_SIZE = 0.048      # 1,377 patches: every method runs in seconds
+CORNELL_PATCH_SIZE = 0.04       # 1,330 patches: every method runs in seconds
 MC_SEEDS = (0, 1, 2)
 
 
@@ -70,8 +71,8 @@ def cornell_configs(long):
     return [(m, lab, {**kw, "patch_size": ps}) for m, lab, kw in cfg]
 
 
-FINE = dict(form_factors="raycast", patch_size=0.017)          # 10,247 patches, ~1.5 min
-FINE_LONG = dict(form_factors="raycast", patch_size=0.012)     # ~20,500 patches, several minutes
+FINE = dict(form_factors="raycast", patch_size=0.014)          # 10,112 patches, about 1 minute
+FINE_LONG = dict(form_factors="raycast", patch_size=0.01)      # 19,557 patches, several minutes
 
 SOLVER_RHOS = (0.5, 0.9, 0.99)
 SOLVER_TOL = 1e-7            # below the float32 floor at rho 0.9 and 0.99: shows where each solver stalls
@@ -85,8 +86,8 @@ REFINEMENTS = {
     # "adaptive": lambda ps: dict(patch_size=ps, refine="adaptive"),       # not in the core yet
     # "hierarchical": lambda ps: dict(patch_size=ps, refine="hierarchical"),
 }
-ELEMENT_SIZES = (0.14, 0.1, 0.07, 0.048, 0.034, 0.024)
-ELEMENT_SIZES_LONG = (0.017,)
+ELEMENT_SIZES = (0.1, 0.07, 0.05, 0.04, 0.028, 0.02)      # 252 ... 5,080 patches
+ELEMENT_SIZES_LONG = (0.014,)                               # 10,112
 ELEMENT_METHODS = (("raycast", {}), ("montecarlo 1024", dict(form_factors="montecarlo", rays_per_patch=1024)))
 
 CYCLES_SAMPLES = (16, 64, 256)
@@ -115,6 +116,18 @@ def field_error(coarse, fine, skip_faces=()):
     return float(np.sqrt(num / den))
 
 
+def _git_head():
+    """The commit the numbers were measured at (read-only), plus a flag if the core has local edits."""
+    import subprocess
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "radiosity_addon/core"], cwd=ROOT,
+                               capture_output=True, text=True).stdout.strip()
+        return head + (" (core modified)" if dirty else "")
+    except OSError:
+        return None
+
+
 def log(msg):
     print(msg, flush=True)
 
@@ -136,13 +149,14 @@ def run_closed(long):
         scene = build()
         for method, label, kw in closed_form_configs(long):
             seeds = tuple(range(5)) if kw["form_factors"] == "montecarlo" else (0,)
-            errs, times = [], []
+            errs, times, cpu = [], [], []
             for seed in seeds:
                 res, sec, _ = quiet_bake(scene, solver="direct", seed=seed, **kw)
                 errs.append((res.face_irradiance[0, 0] - exact) / exact)
                 times.append(sec)
+                cpu.append(res.stats["cpu_seconds"])
             rows.append(dict(case=case, method=method, label=label, n_patches=res.stats["n_patches"],
-                             seconds=float(np.mean(times)), rel_error=float(np.sqrt(np.mean(np.square(errs)))),
+                             seconds=float(np.mean(times)), cpu_seconds=float(np.mean(cpu)), rel_error=float(np.sqrt(np.mean(np.square(errs)))),
                              signed_error=float(errs[0]), seeds=len(seeds), exact=exact,
                              **{k: v for k, v in kw.items()}))
             log(f"  closed {case:<13} {method:<16} {label:<10} {rows[-1]['n_patches']:5d} patches "
@@ -158,7 +172,7 @@ def cornell_reference(long):
     rms, mx = means_error(means)
     log(f"  fine reference: raycast {res.stats['n_patches']} patches, {sec:.1f} s, vs Cycles means rms "
         f"{rms * 100:.2f}% max {mx * 100:.2f}%")
-    row = dict(n_patches=res.stats["n_patches"], seconds=sec, means={k: v.tolist() for k, v in means.items()},
+    row = dict(n_patches=res.stats["n_patches"], seconds=sec, cpu_seconds=res.stats["cpu_seconds"], means={k: v.tolist() for k, v in means.items()},
                err_cycles_rms=rms, err_cycles_max=mx, **kw)
     return res, means, row
 
@@ -175,10 +189,12 @@ def run_cornell(long, fine, fine_means):
         for seed in seeds:
             res, sec, warns = quiet_bake(scene, solver="gauss_seidel", seed=seed, **kw)
             means = surface_means(res.face_radiosity / np.pi, scene, groups)
-            acc.append((sec, *means_error(means), *means_error(means, fine_means), field_error(res, fine, light)))
+            acc.append((sec, *means_error(means), *means_error(means, fine_means), field_error(res, fine, light),
+                        res.stats["cpu_seconds"]))
         a = np.array(acc)
         rms = lambda col: float(np.sqrt((a[:, col] ** 2).mean()))
         rows.append(dict(method=method, label=label, n_patches=res.stats["n_patches"], seconds=float(a[:, 0].mean()),
+                         cpu_seconds=float(a[:, 6].mean()),
                          ff_seconds=res.stats["timings"]["form_factors"], rays=res.stats["rays"], seeds=len(seeds),
                          err_cycles_rms=rms(1), err_cycles_max=float(a[:, 2].max()), err_fine_rms=rms(3),
                          err_fine_max=float(a[:, 4].max()), field_error=rms(5),
@@ -245,11 +261,18 @@ def run_cycles(long):
     log(f"  cycles: {cc.n_vertices} vertices; 1-sample warm-up bake {warm:.2f} s (not charted)")
     rows = []
     for s in CYCLES_SAMPLES + (CYCLES_SAMPLES_LONG if long else ()):
-        means, sec, _ = cc.bake(s)
+        means, sec, v0 = cc.bake(s)
+        cpu = cc.last_cpu_seconds
         rms, mx = means_error(means)
-        rows.append(dict(samples=s, seconds=sec, n_vertices=cc.n_vertices, err_cycles_rms=rms, err_cycles_max=mx,
+        # per-vertex noise: two seeds differ by sqrt(2) x the noise of one (untimed second bake)
+        _, _, v1 = cc.bake(s, seed=1)
+        a, b = np.concatenate(list(v0.values())), np.concatenate(list(v1.values()))
+        noise = float(np.sqrt(((a - b) ** 2).mean() / 2) / np.sqrt((a ** 2).mean()))
+        rows.append(dict(samples=s, seconds=sec, cpu_seconds=cpu, n_vertices=cc.n_vertices,
+                         err_cycles_rms=rms, err_cycles_max=mx, vertex_noise=noise,
                          means={k: v.tolist() for k, v in means.items()}))
-        log(f"  cycles {s:6d} samples {sec:7.2f} s  vs reference means rms {rms * 100:.2f}% max {mx * 100:.2f}%")
+        log(f"  cycles {s:6d} samples {sec:7.2f} s  vs reference means rms {rms * 100:.2f}% max {mx * 100:.2f}%  "
+            f"per-vertex noise {noise * 100:.2f}%")
     return rows
 
 
@@ -267,9 +290,9 @@ def run_elements(long, fine, fine_means):
                 c_rms, c_max = means_error(means)
                 f_rms, _ = means_error(means, fine_means)
                 rows.append(dict(refinement=refine, method=mlabel, patch_size=ps, n_patches=res.stats["n_patches"],
-                                 seconds=sec, err_cycles_rms=c_rms, err_cycles_max=c_max, err_fine_rms=f_rms,
-                                 field_error=field_error(res, fine, light),
-                                 peak_rss_mib=res.stats["peak_rss_bytes"] / 2**20))
+                                 seconds=sec, cpu_seconds=res.stats["cpu_seconds"], err_cycles_rms=c_rms,
+                                 err_cycles_max=c_max, err_fine_rms=f_rms, field_error=field_error(res, fine, light),
+                                 transport_mib=res.stats["transport_bytes"] / 2**20))
                 r = rows[-1]
                 log(f"  elements {refine} {mlabel:<16} {ps:6.3f} m {r['n_patches']:6d} patches {sec:7.2f} s  "
                     f"vs Cycles {c_rms * 100:5.2f}%  field {r['field_error'] * 100:5.2f}%")
@@ -277,7 +300,7 @@ def run_elements(long, fine, fine_means):
 
 
 # ------------------------------------------------------------------ charts
-def charts(data):
+def charts(data, suffix=""):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -307,7 +330,8 @@ def charts(data):
                          + ("patch-wise error vs fine raycast solve" if which == "fine"
                             else "surface means vs Cycles reference"))
             for m in dict.fromkeys(r["method"] for r in rows):
-                pts = sorted([(r["seconds"], max(r[ykey], 1e-7), r["label"]) for r in rows if r["method"] == m])
+                # in sweep order (patch size, resolution, rays), so timing noise shows as a step back
+                pts = [(r["seconds"], max(r[ykey], 1e-7), r["label"]) for r in rows if r["method"] == m]
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=series_marker(m), ms=4, lw=1, label=m)
                 for x, y, lab in pts:
                     ax.annotate(lab.replace(" rays", "").replace("res ", "").replace("/pair", "").replace("ps ", ""),
@@ -319,7 +343,7 @@ def charts(data):
             ax.set_title(title, fontsize=8)
             ax.legend(fontsize=6)
         fig.tight_layout()
-        paths.append(_save(fig, "ff_error_vs_time.png"))
+        paths.append(_save(fig, "ff_error_vs_time.png", suffix))
         plt.close(fig)
 
     if "solvers" in data:
@@ -346,7 +370,7 @@ def charts(data):
                 ax.axhline(1e-4, color="k", lw=0.5, ls=":")
             axes[0, c].legend(fontsize=6)
         fig.tight_layout()
-        paths.append(_save(fig, "solver_convergence.png"))
+        paths.append(_save(fig, "solver_convergence.png", suffix))
         plt.close(fig)
 
     if "cornell" in data or "cycles" in data or "elements" in data:
@@ -356,14 +380,15 @@ def charts(data):
             key = f"err_{ref}_rms"
             if "elements" in data:
                 for m in dict.fromkeys(r["method"] for r in data["elements"]):
-                    pts = sorted((r["seconds"], r[key], r["n_patches"]) for r in data["elements"]
-                                 if r["method"] == m and r["refinement"] == "uniform" and key in r)
+                    pts = [(r["seconds"], r[key], r["n_patches"]) for r in
+                           sorted(data["elements"], key=lambda r: r["n_patches"])
+                           if r["method"] == m and r["refinement"] == "uniform" and key in r]
                     ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=series_marker(m), ms=4, lw=1,
                             label=f"radiosity {m} + Gauss-Seidel (labels: patches)")
                     for x, y, n in pts:
                         ax.annotate(f"{n}", (x, y), fontsize=5.5, xytext=(2, 2), textcoords="offset points")
             if "cornell" in data:
-                pts = sorted((r["seconds"], r[key], r["label"]) for r in data["cornell"] if r["method"] == "hemicube")
+                pts = [(r["seconds"], r[key], r["label"]) for r in data["cornell"] if r["method"] == "hemicube"]
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="D", ms=4, lw=1,
                         label=f"radiosity hemicube, {data['cornell'][0]['n_patches']} patches (labels: res)")
                 for x, y, lab in pts:
@@ -396,7 +421,7 @@ def charts(data):
             ax.legend(fontsize=6)
         fig.suptitle("Cornell box: error of the wall means against bake time, radiosity and Cycles", fontsize=9)
         fig.tight_layout()
-        paths.append(_save(fig, "radiosity_vs_cycles.png"))
+        paths.append(_save(fig, "radiosity_vs_cycles.png", suffix))
         plt.close(fig)
 
     if "elements" in data:
@@ -419,7 +444,7 @@ def charts(data):
             ax.legend(fontsize=6.5)
         fig.suptitle("Cornell box: error vs number of elements", fontsize=9)
         fig.tight_layout()
-        paths.append(_save(fig, "error_vs_elements.png"))
+        paths.append(_save(fig, "error_vs_elements.png", suffix))
         plt.close(fig)
     return paths
 
@@ -429,8 +454,8 @@ def _means_err(means, ref):
     return float(np.sqrt(np.mean(np.square(e))))
 
 
-def _save(fig, name):
-    path = os.path.join(FIG_DIR, name)
+def _save(fig, name, suffix=""):
+    path = os.path.join(FIG_DIR, name.replace(".png", f"{suffix}.png"))
     fig.savefig(path)
     return path
 
@@ -448,11 +473,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     os.makedirs(BENCH_DIR, exist_ok=True)
     os.makedirs(FIG_DIR, exist_ok=True)
-    json_path = os.path.join(BENCH_DIR, "sweep.json")
+    suffix = "_long" if args.long else ""
+    json_path = os.path.join(BENCH_DIR, f"sweep{suffix}.json")
     if args.charts_only:
         with open(json_path) as fh:
             data = json.load(fh)
-        for p in charts(data):
+        for p in charts(data, suffix):
             log(f"wrote {os.path.relpath(p, ROOT)} ({os.path.getsize(p) // 1024} KB)")
         return
     only = [s for s in args.only.split(",") if s]
@@ -462,7 +488,7 @@ def main(argv=None):
     data = {"meta": dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                          long=args.long, sections=only, cpus=os.cpu_count(), machine=platform.machine(),
                          python=platform.python_version(), numpy=np.__version__,
-                         load_average_at_start=list(os.getloadavg()),
+                         load_average_at_start=list(os.getloadavg()), core_commit=_git_head(),
                          cycles_reference_means=CYCLES_REFERENCE)}
     if "cycles" in only:     # first, on an idle-as-possible machine, and before bpy meets our threads
         log("cycles: Cornell box vertex bakes")
@@ -487,26 +513,26 @@ def main(argv=None):
     data["meta"]["load_average_at_end"] = list(os.getloadavg())
 
     keys = {
-        "closed": ["case", "method", "label", "n_patches", "seconds", "rel_error", "signed_error", "seeds"],
-        "cornell": ["method", "label", "n_patches", "seconds", "seeds", "ff_seconds", "rays", "err_cycles_rms",
+        "closed": ["case", "method", "label", "n_patches", "seconds", "cpu_seconds", "rel_error", "signed_error", "seeds"],
+        "cornell": ["method", "label", "n_patches", "seconds", "cpu_seconds", "seeds", "ff_seconds", "rays", "err_cycles_rms",
                     "err_cycles_max", "err_fine_rms", "err_fine_max", "field_error", "row_sum_raw_max",
                     "iterations", "warnings"],
         "solvers": ["rho", "solver", "n_patches", "seconds", "iterations", "sweeps", "residual", "converged",
                     "error_vs_lu", "it_1e2", "s_1e2", "it_1e4", "s_1e4", "it_1e6", "s_1e6", "warnings"],
-        "cycles": ["samples", "seconds", "n_vertices", "err_cycles_rms", "err_cycles_max"],
-        "elements": ["refinement", "method", "patch_size", "n_patches", "seconds", "err_cycles_rms",
-                     "err_cycles_max", "err_fine_rms", "field_error", "peak_rss_mib"],
+        "cycles": ["samples", "seconds", "cpu_seconds", "n_vertices", "err_cycles_rms", "err_cycles_max", "vertex_noise"],
+        "elements": ["refinement", "method", "patch_size", "n_patches", "seconds", "cpu_seconds", "err_cycles_rms",
+                     "err_cycles_max", "err_fine_rms", "field_error", "transport_mib"],
     }
     for sec, k in keys.items():
         if sec in data:
-            log(f"wrote {os.path.relpath(write_csv(sec, data[sec], k), ROOT)}")
+            log(f"wrote {os.path.relpath(write_csv(sec + suffix, data[sec], k), ROOT)}")
     # thin the solver histories so the JSON stays small (every point up to 50, then log-spaced)
     if "solver_histories" in data:
         for name, h in data["solver_histories"].items():
             if len(h) > 60:
                 keep = sorted(set(np.unique(np.geomspace(1, len(h), 60).astype(int) - 1).tolist()) | {len(h) - 1})
                 data["solver_histories"][name] = [h[i] for i in keep]
-    if os.path.exists(json_path) and set(only) != set(SECTIONS):
+    if os.path.exists(json_path) and set(only) != set(SECTIONS) and not args.no_cycles:
         with open(json_path) as fh:         # partial run: keep the other sections
             old = json.load(fh)
         old.update({k: v for k, v in data.items() if k != "meta"})
@@ -515,8 +541,11 @@ def main(argv=None):
     with open(json_path, "w") as fh:
         json.dump(data, fh, indent=0, default=float)
     log(f"wrote {os.path.relpath(json_path, ROOT)}")
-    for p in charts(data):
-        log(f"wrote {os.path.relpath(p, ROOT)} ({os.path.getsize(p) // 1024} KB)")
+    if args.long:       # keep the committed figures few: draw the long ones only on request
+        log("charts of the long run: bench/sweep.py --long --charts-only (writes docs/figures/*_long.png)")
+    else:
+        for p in charts(data, suffix):
+            log(f"wrote {os.path.relpath(p, ROOT)} ({os.path.getsize(p) // 1024} KB)")
     log(f"sweep done in {time.perf_counter() - t0:.0f} s")
 
 

@@ -5,7 +5,7 @@ below a 1 mm gap, so a gap still blocks, and above float32 spacing, so no self-h
 import numpy as np
 import pytest
 
-from radiosity_addon.core import Scene
+from radiosity_addon.core import RadiosityWarning, Scene
 
 from .cases import form_factor, parallel_rectangles, quiet_bake, receiver_emitter, square, wall_on_floor
 
@@ -91,15 +91,15 @@ def test_plate_1mm_above_the_floor_shades_it():
         assert H[under].max() < 0.01 * H[open_].mean(), method
 
 
-@pytest.mark.xfail(strict=False, reason="core gap: analytic form factors ignore occlusion and only warn "
-                   "when rows sum above 1.02, which never happens in an open scene (docs/stability.md)")
 def test_analytic_warns_when_an_open_scene_has_occlusion():
+    """analytic has no shadows; before b3066f7 it warned only when rows summed above 1.02, which an
+    open scene never does, so the 59% leak behind the wall went unannounced."""
     scene = wall_on_floor("emitter", 0.0)
-    with pytest.warns(UserWarning):
+    with pytest.warns(RadiosityWarning, match="occlu"):
         result = quiet_bake_warn(scene)
     p = result.patches
     far = (p.face == 0) & (p.corners[:, :, 0].min(axis=1) >= 1.0)
-    assert result.irradiance[far, 0].max() > 0       # the leak that the warning would announce
+    assert result.irradiance[far, 0].max() > 0       # the leak that the warning announces
 
 
 def quiet_bake_warn(scene):

@@ -59,9 +59,8 @@ def test_tiny_hole_is_like_a_black_patch(method):
     assert abs(brightness_ratio(0.02, 0.9, method)) < 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="core gap: patches that lose <= 0.5% (CLOSED_LOSS) count as closed "
-                   "and are normalised to 1, so a 5 cm hole in a 1 m box at rho 0.99 traps light: measured "
-                   "+4.1% (raycast), +16% for a 10 cm hole; the error grows as rho / (1 - rho)")
 @pytest.mark.parametrize("method", ["raycast", "hemicube"])
 def test_small_hole_is_like_a_black_patch_at_high_reflectance(method):
+    """5 cm hole, rho 0.99, where the amplification rho / (1 - rho) is 99. Before b3066f7 patches
+    losing <= 0.5% counted as closed and this read +4.1% (+16% for a 10 cm hole)."""
     assert abs(brightness_ratio(0.05, 0.99, method)) < 0.01

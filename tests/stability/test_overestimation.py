@@ -62,17 +62,14 @@ def test_jacobi_raises_solver_diverged(system, s):
         SOLVERS["jacobi"](scaled(F, s), rho, e, area, tol=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason="core gap: the direct solver returns the algebraic solution "
-                   "(negative radiosity) without a warning when the spectral radius is above 1")
-def test_direct_solver_flags_spectral_radius_above_1(system):
+@pytest.mark.parametrize("s", [1.05, 1.15])
+def test_direct_solver_refuses_spectral_radius_above_1(system, s):
+    """The exact solution of (I - R F) B = e is negative here (measured before b3066f7: B in
+    [-5.7, -4.4] at s = 1.05, returned silently); a non-negative e and F with a negative B prove
+    that no physical equilibrium exists."""
     F, rho, e, area = system
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            B, info = SOLVERS["direct"](scaled(F, 1.05), rho, e, area, tol=1e-4)
-        except SolverDiverged:
-            return
-    assert not info.converged or caught, f"returned B in [{B.min():.3g}, {B.max():.3g}] silently"
+    with pytest.raises(SolverDiverged):
+        SOLVERS["direct"](scaled(F, s), rho, e, area, tol=1e-4)
 
 
 def test_two_percent_too_large_is_still_solvable_but_slow(system):
@@ -91,8 +88,9 @@ def test_two_percent_too_large_is_still_solvable_but_slow(system):
 
 
 def test_bake_keeps_every_row_sum_at_most_1():
-    """bake()'s automatic fix: whatever the raw estimates (Monte Carlo rows reach 1.4 here), the
-    transport is rescaled symmetrically so no row exceeds 1, hence spectral radius <= max rho."""
+    """bake()'s automatic fix: whatever the raw estimates (rows reach 1.35 with the hemicube and 1.02
+    with Monte Carlo here), the transport is rescaled symmetrically so no row exceeds 1, hence the
+    spectral radius is at most max rho."""
     box, _ = closed_box(reflectance=0.9, emission=1.0, occluders=[((0.45, 0.45, 0.45), (0.452, 0.452, 0.452))])
     for method in ("raycast", "hemicube", "montecarlo"):
         result = quiet_bake(box, patch_size=0.25, form_factors=method, solver="direct")

@@ -26,18 +26,12 @@ def test_tiny_cube_in_a_big_box(method, tiny):
     np.testing.assert_allclose(result.radiosity, 10.0, rtol=1e-4)
 
 
-SYMMETRIZE_GAP = pytest.mark.xfail(strict=True, reason=(
-    "core gap: transport.symmetrize averages A_i F_ij and A_j F_ji with equal weight; the big patch's "
-    "estimate of a tiny one rests on a few ray hits (Monte Carlo, 16384 rays: -18% or +3% by seed; "
-    "1024 rays: -50%) or pixel hits (hemicube: raw row sum 14, clipped to 1: +3.3%)"))
-
-
-@pytest.mark.parametrize("method,tol", [("analytic", 2e-3), ("raycast", 2e-3),
-                                        pytest.param("montecarlo", 0.03, marks=SYMMETRIZE_GAP),
-                                        pytest.param("hemicube", 0.03, marks=SYMMETRIZE_GAP)])
+@pytest.mark.parametrize("method,tol", [("analytic", 2e-3), ("raycast", 2e-3), ("montecarlo", 0.03),
+                                        ("hemicube", 0.03)])
 def test_tiny_receiver_under_a_big_emitter(method, tol):
     """1 cm receiver 0.1 m under the centre of a 1 m emitter (area ratio 1e4), one patch each:
-    F_tiny->big = 0.96834 from the corner formula; F_big->tiny by reciprocity."""
+    F_tiny->big = 0.96834 from the corner formula; F_big->tiny by reciprocity. Before b3066f7 the
+    plain reciprocal average read -50% (Monte Carlo, 1024 rays) and +3.3% (hemicube)."""
     tiny = 0.01
     scene = receiver_emitter(square(0.0, tiny, True, -tiny / 2, -tiny / 2), square(0.1, 1.0, False, -0.5, -0.5))
     truth = point_to_parallel_rectangle(-0.5, 0.5, -0.5, 0.5, 0.1)
