@@ -24,6 +24,7 @@ import numpy as np
 from mathutils import Vector
 
 from ..core import AreaLight, PointLight, Scene, Sky, SunLight
+from ..core.scene import PLANARITY_TOLERANCE
 
 #: Cycles' colour of a surface without a material.
 DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
@@ -333,7 +334,8 @@ def _core_faces(corner_pos, corner_vert, loop_start, loop_total, normal, ok):
     lo, hi = corner_pos.min(axis=0), corner_pos.max(axis=0)
     dev_max = np.maximum.reduceat(dev, loop_start) if len(dev) else dev
     size = np.maximum.reduceat(np.linalg.norm(corner_pos - centre[poly_of], axis=1), loop_start)
-    bent = (loop_total > 3) & (dev_max > 0.5e-4 * np.maximum(size, 1e-12 * np.linalg.norm(hi - lo)))
+    # half the core's tolerance (its "size" is the bounding box, this one the centre distance)
+    bent = (loop_total > 3) & (dev_max > 0.5 * PLANARITY_TOLERANCE * np.maximum(size, 1e-12 * np.linalg.norm(hi - lo)))
     faces, owner = [], []
     for p in np.flatnonzero(ok):     # per-polygon loop: a list of index lists is what the core takes
         idx = corner_vert[loop_start[p]:loop_start[p] + loop_total[p]]

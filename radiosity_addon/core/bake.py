@@ -22,7 +22,7 @@ from .solvers import SOLVERS, solve
 from .transport import check_memory
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
-                sky_rays=256, probe_rays=256, ray_backend="auto", max_memory=None, max_iterations=None,
+                sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
                 preview=None)
 
 
@@ -103,7 +103,7 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     options: rays_per_pair (raycast visibility rays per distant pair; None: as many as a budget of
     RAY_BUDGET rays allows, 1 to 8), hemicube_resolution
     (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
-    sky_rays (256), probe_rays (closure test, 256), ray_backend ("auto", "embree", "mathutils"),
+    sky_rays (256), probe_rays (closure test, 64), ray_backend ("auto", "embree", "mathutils"),
     max_memory (bytes; default 80% of available), max_iterations, preview (callable(B (P,3)) called
     with the current radiosity after every solver iteration, for progressive display).
     """
@@ -142,7 +142,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     if tracer is not None and (form_factors in ("analytic", "raycast")
                                or any(isinstance(light, Sky) for light in scene.lights)):
         prog(0.02, "probing hemispheres")
-        n_probe = max(opts["probe_rays"], opts["sky_rays"]) if scene.lights else opts["probe_rays"]
+        has_sky = any(isinstance(light, Sky) for light in scene.lights)
+        n_probe = max(opts["probe_rays"], opts["sky_rays"]) if has_sky else opts["probe_rays"]
         escaped, closed = hemisphere_probe(patches, tracer, tri_owner, eps, n_probe, rng)
         if escaped.any():       # an opening anywhere: a probe can miss a small hole, so no row is
             closed[:] = False   # trusted to be closed (at rho 0.99 a 0.3% row error costs 30%)

@@ -20,8 +20,11 @@ from .errors import InvalidScene, RadiosityWarning
 from .geometry import is_convex_2d, newell_normal, project_2d, triangulate_2d
 from .lights import validate_lights
 
-#: Vertices may deviate from their face's plane by this fraction of the face's size.
-PLANARITY_TOLERANCE = 1e-4
+#: Vertices may deviate from their face's plane by this fraction of the face's size; the face is
+#: then treated as planar (its Newell normal; a bilinear grid for quads). At 2e-3 the normal is
+#: off by at most 2 mrad (a cosine error of 2e-6) and the area by less than 1e-5: harmless, and
+#: measured data such as the Cornell box's red wall (bent by 1.4e-3) stays one quad.
+PLANARITY_TOLERANCE = 2e-3
 #: Faces bent by more than PLANARITY_TOLERANCE but at most this are split into triangles (with a
 #: RadiosityWarning); beyond it the face is refused, as its triangulation would be arbitrary.
 NONPLANAR_LIMIT = 0.05

@@ -60,7 +60,7 @@ def cornell_box(light_radiance=CORNELL_LIGHT_RADIANCE, white=WHITE, red=RED, gre
     b.add(P(_FLOOR), white, group="floor", facing_point=inside)
     b.add(P(_BACK), white, group="back", facing_point=inside)
     b.add(P(_GREEN), green, group="green", facing_point=inside)
-    b.add(_flatten(P(_RED)), red, group="red", facing_point=inside)
+    b.add(P(_RED), red, group="red", facing_point=inside)      # bent by 0.8 mm: within tolerance
     (x0, x1), (z0, z1), y = _LIGHT_X, _LIGHT_Z, _CEIL_Y
     for xa, xb, za, zb in ((0, 556, 0, z0), (0, 556, z1, 559.2), (0, x0, z0, z1), (x1, 556, z0, z1)):
         b.add(P([(xa, y, za), (xb, y, za), (xb, y, zb), (xa, y, zb)]), white, group="ceiling", facing_point=inside)
@@ -75,16 +75,6 @@ def cornell_box(light_radiance=CORNELL_LIGHT_RADIANCE, white=WHITE, red=RED, gre
             side = [a, c, (c[0], 0, c[2]), (a[0], 0, a[2])]
             b.add(P(side), white, group=name, away_from=P(centre))
     return b.scene()
-
-
-def _flatten(quad):
-    """The quad with its last corner projected onto the plane of the first three. The measured red
-    wall is bent by 0.8 mm; flattening it keeps one planar quad (a grid of square-ish patches)."""
-    n = np.cross(quad[1] - quad[0], quad[2] - quad[0])
-    n /= np.linalg.norm(n)
-    out = quad.copy()
-    out[3] -= ((out[3] - quad[0]) @ n) * n
-    return out
 
 
 def closed_box(size=(1.0, 1.0, 1.0), reflectance=0.5, emission=1.0, occluders=()):

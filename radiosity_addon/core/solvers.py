@@ -46,11 +46,12 @@ class _Stop(Exception):
 
 
 def matvec(F, X):
-    """F @ X for float32 F and float64 X (P,C), accurate to float64 rounding of the products.
+    """F @ X for float32 F and float64 X (P,C), the fast product the iterations use.
 
-    X is split into float32 high and low parts that go through one BLAS call together: reading F
-    dominates the cost, so this costs little more than a float32 product, yet avoids the residual
-    floor of about eps32 * |B|/|e| (6e-6 for rho = 0.99) that rounding B to float32 would cause."""
+    X is split into float32 high and low parts that go through one BLAS call together, so X is
+    not rounded to float32; the BLAS still sums in float32 (relative error about 2e-7). Reading F
+    dominates the cost, so this costs little more than a plain float32 product. exact_residual()
+    measures what a solve really achieved."""
     hi = X.astype(np.float32)
     lo = (X - hi).astype(np.float32)
     Y = F @ np.concatenate([hi, lo], axis=1)
@@ -59,8 +60,18 @@ def matvec(F, X):
 
 
 def residual(F, rho, e, B):
-    """Relative residual max_c ||e_c - B_c + rho_c (F B)_c|| / ||e_c|| over channels with light."""
+    """Relative residual max_c ||e_c - B_c + rho_c (F B)_c|| / ||e_c||, float32 products (fast; its
+    floor is about 2e-7 / (1 - rho))."""
     return _relative(e - B + rho * matvec(F, B), e)
+
+
+def exact_residual(F, rho, e, B, block=512):
+    """The same relative residual with F converted to float64 block by block: the true residual of
+    B for this (float32) matrix. Costs one conversion pass over F."""
+    FB = np.empty_like(B)
+    for s in range(0, len(F), block):
+        FB[s:s + block] = F[s:s + block].astype(np.float64) @ B
+    return _relative(e - B + rho * FB, e)
 
 
 def _relative(r, e):
@@ -74,8 +85,11 @@ def _relative(r, e):
 class _Monitor:
     """Tracks residuals: history, convergence, divergence, callback."""
 
-    def __init__(self, name, tol, maxiter, callback):
+    def __init__(self, name, tol, maxiter, callback, rho_max=0.0):
         self.info = SolveInfo(solver=name)
+        # float32 products cannot resolve residuals much below this: stalls above it are slow
+        # convergence, not rounding
+        self.floor = 1e-6 / max(1e-3, 1.0 - rho_max)
         self.tol, self.maxiter, self.callback = tol, maxiter, callback
         self.t0 = time.perf_counter()
         self.best = np.inf
@@ -107,19 +121,27 @@ class _Monitor:
         if res <= self.tol:
             info.converged = True
             return True
-        if self.steps - self.best_step >= STALL_STEPS:
+        if self.steps - self.best_step >= STALL_STEPS and res < self.floor:
             self.stalled = True        # rounding floor of the float32 matrix reached
             return True
         return False
 
-    def finish(self):
+    def finish(self, F=None, rho=None, e=None, B=None):
+        """Close the record; with the system given, report its exact residual, and a solve the
+        float32 products took for converged but that is not counts as not converged."""
         info = self.info
+        if B is not None:
+            info.residual = exact_residual(F, rho, e, B)
+            if info.converged and info.residual > 1.5 * self.tol:
+                info.converged = False
+                self.stalled = True
         info.seconds = time.perf_counter() - self.t0
         if not info.converged and self.stalled:
             warnings.warn(
                 f"{info.solver} stalled at residual {info.residual:.3g} > tolerance {self.tol:.3g} after "
-                f"{info.iterations} iterations: float32 form factors cannot resolve a smaller residual "
-                "here (it is about 1e-7 / (1 - rho)); loosen the tolerance", RadiosityWarning, stacklevel=3)
+                f"{info.iterations} iterations: its float32 products cannot resolve a smaller residual "
+                "here (about 2e-7 / (1 - rho)); loosen the tolerance or use the direct solver",
+                RadiosityWarning, stacklevel=3)
         elif not info.converged:
             rate = _rate(info.history)
             warnings.warn(
@@ -162,17 +184,17 @@ def solve_direct(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=None, callback
             "of R F is above 1, so the system describes no physical equilibrium; form factors are "
             "overestimated (row sums above 1) or reflectance is too close to 1")
     try:
-        mon.step(1, residual(F, rho, e, B), B)
+        mon.step(1, exact_residual(F, rho, e, B), B)
     except _Stop:
         pass
     mon.info.converged = True
-    return B, mon.finish()
+    return B, mon.finish(F, rho, e, B)
 
 
 def solve_jacobi(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback=None):
     """B_{k+1} = e + R F B_k from B_0 = e (the series solution, one bounce per iteration)."""
     _check(F, rho, e)
-    mon = _Monitor("jacobi", tol, maxiter, callback)
+    mon = _Monitor("jacobi", tol, maxiter, callback, float(rho.max()))
     B = e.copy() if x0 is None else np.array(x0, dtype=np.float64)
     try:
         for k in range(maxiter or 5000):
@@ -184,7 +206,7 @@ def solve_jacobi(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback
             B = Bn
     except _Stop:
         pass
-    return B, mon.finish()
+    return B, mon.finish(F, rho, e, B)
 
 
 def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, callback=None, block=128):
@@ -193,7 +215,7 @@ def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, ca
     Within a block of `block` patches the forward substitution (I - R L_bb)^-1 is applied as a
     precomputed matrix, so each sweep costs one pass over F, as a Jacobi step does."""
     _check(F, rho, e)
-    mon = _Monitor("gauss_seidel", tol, maxiter, callback)
+    mon = _Monitor("gauss_seidel", tol, maxiter, callback, float(rho.max()))
     P, C = e.shape
     B = e.copy() if x0 is None else np.array(x0, dtype=np.float64)
     blocks = [(s, min(P, s + block)) for s in range(0, P, block)]
@@ -227,7 +249,7 @@ def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, ca
             mon.step(maxiter, res, B)
     except _Stop:
         pass
-    return B, mon.finish()
+    return B, mon.finish(F, rho, e, B)
 
 
 def solve_southwell(F, rho, e, area, x0=None, tol=1e-4, maxiter=None, callback=None, check_every=None):
@@ -241,7 +263,7 @@ def solve_southwell(F, rho, e, area, x0=None, tol=1e-4, maxiter=None, callback=N
     area = np.asarray(area, dtype=np.float64)
     maxiter = maxiter or 200 * P + 1000
     check_every = check_every or max(1, P // 8)
-    mon = _Monitor("southwell", tol, maxiter, callback)
+    mon = _Monitor("southwell", tol, maxiter, callback, float(rho.max()))
     if x0 is None:
         B = e.copy()
         U = e.copy()
@@ -272,7 +294,7 @@ def solve_southwell(F, rho, e, area, x0=None, tol=1e-4, maxiter=None, callback=N
             shots += 1
     except _Stop:
         pass
-    return B, mon.finish()
+    return B, mon.finish(F, rho, e, B)
 
 
 def solve_conjugate_gradient(F, rho, e, area, x0=None, tol=1e-4, maxiter=2000, callback=None):
@@ -282,7 +304,7 @@ def solve_conjugate_gradient(F, rho, e, area, x0=None, tol=1e-4, maxiter=2000, c
     to <= 1 < 1/rho. Patches with rho = 0 have B = e and move to the right-hand side. Jacobi
     preconditioner rho/A. Each channel has its own matrix; the three run side by side."""
     _check(F, rho, e)
-    mon = _Monitor("conjugate_gradient", tol, maxiter, callback)
+    mon = _Monitor("conjugate_gradient", tol, maxiter, callback, float(rho.max()))
     area = np.asarray(area, dtype=np.float64)[:, None]
     active = rho > 0
     safe_rho = np.where(active, rho, 1.0)
@@ -318,9 +340,7 @@ def solve_conjugate_gradient(F, rho, e, area, x0=None, tol=1e-4, maxiter=2000, c
     except _Stop:
         pass
     B = X + fixed
-    info = mon.finish()
-    info.residual = residual(F, rho, e, B)
-    return B, info
+    return B, mon.finish(F, rho, e, B)
 
 
 SOLVERS = {

@@ -37,8 +37,10 @@ def test_reflectance_1_is_refused_by_every_solver(name):
 @pytest.mark.parametrize("solver", ["direct", "conjugate_gradient"])
 def test_reflectance_0999_furnace(method, solver):
     box, _ = closed_box(reflectance=0.999, emission=1.0, occluders=OCCLUDER)
-    result = quiet_bake(box, patch_size=0.2, form_factors=method, solver=solver, tolerance=1e-6)
-    assert result.stats["converged"]
+    # CG's float32 products floor the true residual near 2e-7 / (1 - rho) = 2e-4: ask for 1e-3
+    tolerance = {"direct": 1e-6, "conjugate_gradient": 1e-3}[solver]
+    result = quiet_bake(box, patch_size=0.2, form_factors=method, solver=solver, tolerance=tolerance)
+    assert result.stats["converged"] and result.stats["residual"] <= tolerance * 1.5
     np.testing.assert_allclose(result.radiosity, 1000.0, rtol=2e-3)
 
 
