@@ -33,6 +33,7 @@ def _import_core():
 
 _import_core()
 from radiosity_addon.core import Scene, bake  # noqa: E402
+from radiosity_addon.core.closed_forms import parallel_rectangles, perpendicular_rectangles  # noqa: E402
 from radiosity_addon.core.scenes import cornell_box  # noqa: E402
 
 #: Cycles reference means of the Cornell box (docs: /work/shared/references.md): exitant radiance,
@@ -53,26 +54,6 @@ HEADLINE_PATCH_SIZE = 0.020
 
 
 # ------------------------------------------------------------------ closed forms (Howell's catalog)
-def parallel_rectangles(a, b, c):
-    """F between directly opposed parallel a x b rectangles at gap c."""
-    X, Y = a / c, b / c
-    return 2 / (np.pi * X * Y) * (
-        0.5 * np.log((1 + X**2) * (1 + Y**2) / (1 + X**2 + Y**2))
-        + X * np.sqrt(1 + Y**2) * np.arctan(X / np.sqrt(1 + Y**2))
-        + Y * np.sqrt(1 + X**2) * np.arctan(Y / np.sqrt(1 + X**2))
-        - X * np.arctan(X) - Y * np.arctan(Y))
-
-
-def perpendicular_rectangles(l, w, h):
-    """F from surface 1 (width w) to surface 2 (height h), perpendicular, sharing an edge of length l."""
-    W, H = w / l, h / l
-    return 1 / (np.pi * W) * (
-        W * np.arctan(1 / W) + H * np.arctan(1 / H) - np.sqrt(H**2 + W**2) * np.arctan(1 / np.sqrt(H**2 + W**2))
-        + 0.25 * (np.log((1 + W**2) * (1 + H**2) / (1 + W**2 + H**2))
-                  + W**2 * np.log(W**2 * (1 + W**2 + H**2) / ((1 + W**2) * (W**2 + H**2)))
-                  + H**2 * np.log(H**2 * (1 + W**2 + H**2) / ((1 + H**2) * (W**2 + H**2)))))
-
-
 def parallel_squares_scene(gap=1.0, size=1.0):
     """Receiver (face 0, z = 0, facing +z, black) below an emitter (face 1, z = gap, facing -z,
     exitance 1, black). The receiver's face_irradiance is its form factor to the emitter."""

@@ -1,34 +1,8 @@
-"""Closed-form form factors (Howell's catalog; Siegel & Howell) and scene builders for the tests."""
+"""Closed forms (from radiosity_addon.core.closed_forms) and scene builders for the core tests."""
 import numpy as np
 
 from radiosity_addon.core import Scene
-
-
-def parallel_rectangles(a, b, c):
-    """F between directly opposed parallel a x b rectangles at gap c."""
-    X, Y = a / c, b / c
-    return 2 / (np.pi * X * Y) * (
-        0.5 * np.log((1 + X**2) * (1 + Y**2) / (1 + X**2 + Y**2))
-        + X * np.sqrt(1 + Y**2) * np.arctan(X / np.sqrt(1 + Y**2))
-        + Y * np.sqrt(1 + X**2) * np.arctan(Y / np.sqrt(1 + X**2))
-        - X * np.arctan(X) - Y * np.arctan(Y))
-
-
-def perpendicular_rectangles(l, w, h):
-    """F from surface 1 (width w) to surface 2 (height h), perpendicular, sharing an edge of length l."""
-    W, H = w / l, h / l
-    return 1 / (np.pi * W) * (
-        W * np.arctan(1 / W) + H * np.arctan(1 / H) - np.sqrt(H**2 + W**2) * np.arctan(1 / np.sqrt(H**2 + W**2))
-        + 0.25 * (np.log((1 + W**2) * (1 + H**2) / (1 + W**2 + H**2))
-                  + W**2 * np.log(W**2 * (1 + W**2 + H**2) / ((1 + W**2) * (W**2 + H**2)))
-                  + H**2 * np.log(H**2 * (1 + W**2 + H**2) / ((1 + H**2) * (W**2 + H**2)))))
-
-
-def coaxial_discs(r1, r2, L):
-    """F from disc 1 (radius r1) to the coaxial parallel disc 2 (radius r2) at distance L."""
-    R1, R2 = r1 / L, r2 / L
-    S = 1 + (1 + R2**2) / R1**2
-    return 0.5 * (S - np.sqrt(S**2 - 4 * (r2 / r1) ** 2))
+from radiosity_addon.core.closed_forms import coaxial_discs, parallel_rectangles, perpendicular_rectangles  # noqa: F401
 
 
 def rectangle_solid_angle_from_corner(a, b, h):

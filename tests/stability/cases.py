@@ -8,37 +8,8 @@ import warnings
 import numpy as np
 
 from radiosity_addon.core import Scene, bake
-
-
-def parallel_rectangles(a, b, c):
-    """F between directly opposed parallel a x b rectangles at gap c."""
-    X, Y = a / c, b / c
-    return 2 / (np.pi * X * Y) * (
-        0.5 * np.log((1 + X**2) * (1 + Y**2) / (1 + X**2 + Y**2))
-        + X * np.sqrt(1 + Y**2) * np.arctan(X / np.sqrt(1 + Y**2))
-        + Y * np.sqrt(1 + X**2) * np.arctan(Y / np.sqrt(1 + X**2))
-        - X * np.arctan(X) - Y * np.arctan(Y))
-
-
-def perpendicular_rectangles(l, w, h):
-    """F from surface 1 (width w) to surface 2 (height h), perpendicular, sharing an edge of length l."""
-    W, H = w / l, h / l
-    return 1 / (np.pi * W) * (
-        W * np.arctan(1 / W) + H * np.arctan(1 / H) - np.sqrt(H**2 + W**2) * np.arctan(1 / np.sqrt(H**2 + W**2))
-        + 0.25 * (np.log((1 + W**2) * (1 + H**2) / (1 + W**2 + H**2))
-                  + W**2 * np.log(W**2 * (1 + W**2 + H**2) / ((1 + W**2) * (W**2 + H**2)))
-                  + H**2 * np.log(H**2 * (1 + W**2 + H**2) / ((1 + H**2) * (W**2 + H**2)))))
-
-
-def point_to_parallel_rectangle(x0, x1, y0, y1, c):
-    """F from a differential area at the origin (facing +z) to the rectangle [x0,x1] x [y0,y1] at
-    height c facing it: superposition of the corner formula
-    F(a, b) = 1/(2 pi) [a/A atan(b/A) + b/B atan(a/B)], A = sqrt(a^2 + c^2), B = sqrt(b^2 + c^2)."""
-    def corner(x, y):
-        a, b = abs(x), abs(y)
-        A, B = np.hypot(a, c), np.hypot(b, c)
-        return np.sign(x) * np.sign(y) * (a / A * np.arctan(b / A) + b / B * np.arctan(a / B)) / (2 * np.pi)
-    return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
+from radiosity_addon.core.closed_forms import (parallel_rectangles, perpendicular_rectangles,  # noqa: F401
+                                               point_to_parallel_rectangle)
 
 
 def square(z, size, up, x0=0.0, y0=0.0):
