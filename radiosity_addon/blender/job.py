@@ -29,18 +29,33 @@ class Job:
         self.options = dict(patch_size=patch_size, form_factors=settings.form_factors, solver=settings.solver,
                             tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair)
         self.result = None
+        self.partial = None              # (radiosity, patches) while a shooting solve converges
+        self.partial_version = 0
+        self._partial_time = 0.0
         self.detail_report = None
         self.warnings = []
         self.seconds = 0.0
 
-    def run(self, progress=None):
-        """Run the core bake. progress(fraction, message) -> False cancels. Raises BakeError."""
+    def _capture(self, radiosity, patches):
+        """Core preview callback (worker thread): keep a copy at most 4 times a second."""
+        now = time.perf_counter()
+        if now - self._partial_time >= 0.25:
+            self.partial = (radiosity.copy(), patches)
+            self.partial_version += 1
+            self._partial_time = now
+
+    def run(self, progress=None, capture=False):
+        """Run the core bake. progress(fraction, message) -> False cancels. Raises BakeError.
+        capture: keep partial results of the shooting (southwell) solver for a progressive preview."""
         t = time.perf_counter()
+        options = dict(self.options)
+        if capture and options["solver"] == "southwell":
+            options["preview"] = self._capture
         try:
             # (catch_warnings is process-wide; the main thread does not rely on warnings meanwhile)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RadiosityWarning)
-                self.result = bake(self.extracted.scene, progress=progress, **self.options)
+                self.result = bake(self.extracted.scene, progress=progress, **options)
             self.warnings = [str(w.message) for w in caught if issubclass(w.category, RadiosityWarning)]
         except Cancelled:
             raise
@@ -114,7 +129,7 @@ class Worker:
 
     def _work(self):
         try:
-            self.job.run(self._progress)
+            self.job.run(self._progress, capture=True)
         except Exception as exc:        # handed to the main thread: Cancelled, BakeError, or a bug
             self.error = exc
 

@@ -1,7 +1,9 @@
 """bpy.ops.radiosity.bake(): bake the selected meshes (every visible mesh takes part in the light
 transport). In background mode, or when called without a window, it runs synchronously and prints
 progress; interactively it runs the NumPy bake in a worker thread and stays modal: the status bar
-shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end)."""
+shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end). With
+the southwell (shooting) solver the viewport shows the radiosity converging in a temporary
+attribute, removed again when the bake ends or is cancelled."""
 import time
 import traceback
 
@@ -9,7 +11,7 @@ import bpy
 
 from ..core import Cancelled
 from .job import BakeError, Worker, prepare
-from .write import clear_preview
+from .write import ProgressPreview, clear_preview
 
 
 #: events that reach the viewport during an interactive bake (everything else is held back)
@@ -91,6 +93,7 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         job = self._prepare(context)
         if job is None:
             return {"CANCELLED"}
+        self._progressive = ProgressPreview(context, job)
         self._worker = Worker(job).start()
         wm = context.window_manager
         wm.progress_begin(0, 100)
@@ -106,6 +109,8 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             # view navigation passes; edits are blocked while the bake reads the extracted scene
             return {"PASS_THROUGH"} if event.type in NAVIGATION else {"RUNNING_MODAL"}
         context.window_manager.progress_update(int(100 * w.fraction))
+        if w.alive:
+            self._progressive.update(context)      # southwell: partial radiosity in the viewport
         context.workspace.status_text_set(f"Radiosity {100 * w.fraction:.0f}%: {w.message}  (Esc to cancel)")
         if w.alive:
             return {"RUNNING_MODAL"}
@@ -120,6 +125,7 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         return self._finish(context, w.job)
 
     def _end(self, context):
+        self._progressive.discard()
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()

@@ -154,8 +154,9 @@ def _brighter_side(part, lum, area):
     return (mean[1] > mean[0] * (1 + 1e-9)).astype(np.int64)[label]
 
 
-def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
-    """Write the attributes on every target mesh; returns the list of written object names."""
+def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236, both_sides=True):
+    """Write the attributes on every target mesh; returns the list of written object names.
+    result needs only .radiosity and .patches; both_sides=False skips the _front/_back pair."""
     patches = result.patches
     values = result.radiosity / np.pi
     patch_poly = extracted.face_poly[patches.face]
@@ -173,7 +174,7 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
         meshes.add(mesh.name_full)
         sl = slice(part.poly_offset, part.poly_offset + part.n_polys)
         sides = [("", _brighter_side(part, lum[sl], area[sl]))]
-        if extracted.two_sided:
+        if extracted.two_sided and both_sides:
             sides += [("_front", np.zeros(part.n_polys, np.int64)), ("_back", np.ones(part.n_polys, np.int64))]
         for suffix, side in sides:
             if part.matches_original:
@@ -190,6 +191,61 @@ def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236):
         mesh.update()
         written.append(part.obj.name)
     return written
+
+
+# --------------------------------------------------------------------------- progressive preview
+PROGRESS_SUFFIX = "_progress"
+
+
+class ProgressPreview:
+    """Shows a shooting solve's partial radiosity while it converges: written into a temporary
+    attribute `<name>_progress`, made active and shown by solid viewports in vertex-colour mode.
+    discard() removes it and restores the active attributes and viewport shading, so a cancelled
+    bake leaves the scene as it was."""
+
+    def __init__(self, context, job):
+        self.job, self.shown = job, 0
+        self.name = job.attribute_name + PROGRESS_SUFFIX
+        self.active = {p.obj.name: p.obj.data.color_attributes.active_color_name for p in job.extracted.targets}
+        self.shading = [(sp, sp.shading.type, sp.shading.color_type) for sp in _view3d_spaces(context)]
+
+    def update(self, context):
+        """Write the newest partial result if there is one; True when something was drawn."""
+        job = self.job
+        if job.partial is None or job.partial_version == self.shown:
+            return False
+        self.shown = job.partial_version
+        radiosity, patches = job.partial
+        write_result(_Partial(radiosity, patches), job.extracted, self.name, job.smooth_angle, both_sides=False)
+        for sp, _, _ in self.shading:
+            sp.shading.type, sp.shading.color_type = "SOLID", "VERTEX"
+        for area in getattr(context.screen, "areas", ()) if context.screen else ():
+            area.tag_redraw()
+        return True
+
+    def discard(self):
+        for part in self.job.extracted.targets:
+            try:
+                attrs = part.obj.data.color_attributes
+            except ReferenceError:
+                continue
+            if self.name in attrs:
+                attrs.remove(attrs[self.name])
+            before = self.active.get(part.obj.name)
+            if before and before in attrs:
+                attrs.active_color_name = before
+        for sp, kind, colour in self.shading:
+            sp.shading.type, sp.shading.color_type = kind, colour
+
+
+class _Partial:
+    def __init__(self, radiosity, patches):
+        self.radiosity, self.patches = radiosity, patches
+
+
+def _view3d_spaces(context):
+    return [sp for area in (getattr(context.screen, "areas", ()) if context.screen else ())
+            for sp in area.spaces if sp.type == "VIEW_3D"]
 
 
 # --------------------------------------------------------------------------- preview

@@ -104,8 +104,8 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     RAY_BUDGET rays allows, 1 to 8), hemicube_resolution
     (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
     sky_rays (256), probe_rays (closure test, 64), ray_backend ("auto", "embree", "mathutils"),
-    max_memory (bytes; default 80% of available), max_iterations, preview (callable(B (P,3)) called
-    with the current radiosity after every solver iteration, for progressive display).
+    max_memory (bytes; default 80% of available), max_iterations, preview (callable(B (P,3),
+    patches) called with the current radiosity after every solver iteration, for progressive display).
     """
     t_start = time.perf_counter()
     unknown = set(options) - set(DEFAULTS)
@@ -197,7 +197,7 @@ def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
         frac = 0.0 if res <= 0 else min(1.0, max(0.0, np.log(max(res, tol)) / np.log(tol))) if res < 1 else 0.0
         prog(0.1 + 0.9 * frac, f"solving ({ctx['solver']}, iteration {k}, residual {res:.2e})")
         if ctx.get("preview") is not None:
-            ctx["preview"](B)
+            ctx["preview"](B, patches)
 
     kwargs = {"tol": tol, "callback": on_iteration}
     if ctx["max_iterations"]:

@@ -108,6 +108,37 @@ def test_worker_thread_cancel_and_finish(addon):
     np.testing.assert_array_equal(attribute(plane), threaded)
 
 
+def test_progressive_preview_with_the_shooting_solver(addon):
+    """Interactive southwell bakes show partial radiosity in a temporary attribute while the worker
+    runs (as the modal operator's timer does); it grows towards the result and is removed at the end,
+    with the previously active attribute restored."""
+    from radiosity_addon.blender.write import ProgressPreview
+    plane = _lit_plane()
+    plane.data.color_attributes.new("Mine", "FLOAT_COLOR", "CORNER")
+    plane.data.color_attributes.active_color_name = "Mine"
+    addon.solver = "southwell"
+    addon.tolerance = 1e-7
+    job = prepare(bpy.context)
+    preview = ProgressPreview(bpy.context, job)
+    worker = Worker(job).start()
+    frames = []
+    while True:
+        alive = worker.alive
+        if preview.update(bpy.context):
+            frames.append(attribute(plane, "Radiosity_progress")[:, :3].sum())
+            assert plane.data.color_attributes.active_color_name == "Radiosity_progress"
+        if not alive:
+            break
+        worker.join(0.02)
+    assert worker.error is None and len(frames) >= 1
+    assert all(b >= a for a, b in zip(frames, frames[1:]))          # shooting only adds light
+    preview.discard()
+    assert "Radiosity_progress" not in plane.data.color_attributes
+    assert plane.data.color_attributes.active_color_name == "Mine"
+    job.finish(bpy.context)
+    assert frames[-1] <= attribute(plane)[:, :3].sum() * (1 + 1e-6)
+
+
 def test_rebake_is_idempotent_and_non_destructive(addon):
     plane = _lit_plane()
     co = [tuple(v.co) for v in plane.data.vertices]

@@ -105,7 +105,7 @@ def test_progressive_preview_converges_to_the_result(box):
     """With the shooting solver the preview callback shows radiosity growing towards the answer."""
     scene, _ = box
     frames = []
-    r = bake(scene, patch_size=0.1, solver="southwell", preview=lambda B: frames.append(B.copy()))
+    r = bake(scene, patch_size=0.1, solver="southwell", preview=lambda B, patches: frames.append(B.copy()))
     assert len(frames) >= 3
     total = [f.sum() for f in frames]
     assert all(b >= a for a, b in zip(total, total[1:]))        # shooting only adds light
