@@ -36,7 +36,7 @@ $(STAMP42): requirements-42.txt
 	touch $(STAMP42)
 
 test-42: $(STAMP42)
-	$(VENV42)/bin/python -m pytest -q -p no:cacheprovider $(SMOKE42)
+	$(VENV42)/bin/python tests/run_pytest.py -q -p no:cacheprovider $(SMOKE42)
 
 test-core: $(STAMP)
 	$(PY) -m pytest -q tests/core
