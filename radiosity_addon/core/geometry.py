@@ -13,15 +13,6 @@ def newell_normal(poly):
     return np.cross(p, q).sum(axis=0)
 
 
-def polygon_area_normal(poly):
-    """(area m^2, unit normal) of a planar polygon; normal is zero for a degenerate polygon."""
-    n = newell_normal(poly)
-    length = np.linalg.norm(n)
-    if length == 0.0:
-        return 0.0, np.zeros(3)
-    return 0.5 * length, n / length
-
-
 def plane_basis(normal):
     """Two unit tangents (t, b) with (t, b, normal) right-handed and orthonormal. normal: (...,3)."""
     n = np.asarray(normal, dtype=np.float64)
