@@ -7,32 +7,14 @@ import numpy as np
 
 from .formfactors.kernel import point_to_polygon
 from .lights import AreaLight, PointLight, Sky, SunLight
-from .transport import CLOSED_LOSS
-from .sampling import cosine_directions, random_points, stratified_points, to_world
+from .hemisphere import cosine_sample
+from .sampling import random_points, stratified_points
 
 
 def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
-    """Cosine-weighted rays from random points of each patch: (escaped fraction, closed mask).
-
-    closed[i] is True when no ray escaped and (nearly) every ray hit a front face: the hemisphere
-    is closed (see transport.CLOSED_LOSS)."""
-    P = len(patches)
-    escaped = np.zeros(P)
-    closed = np.zeros(P, dtype=bool)
-    k = int(np.ceil(np.sqrt(n_rays)))
-    block = max(1, (1 << 20) // (k * k))
-    for i0 in range(0, P, block):
-        idx = np.arange(i0, min(P, i0 + block))
-        nrm = patches.normal[idx]
-        o = random_points(patches.corners[idx], k * k, rng) + eps * nrm[:, None]
-        d = to_world(cosine_directions(len(idx), k * k, rng), nrm)
-        prim, _ = tracer.intersect(o.reshape(-1, 3), d.reshape(-1, 3))
-        prim = prim.reshape(len(idx), -1)
-        hit = prim >= 0
-        j = tri_owner[np.maximum(prim, 0)]
-        front = hit & (np.einsum("prc,prc->pr", d, patches.normal[j]) < 0)
-        escaped[idx] = (~hit).mean(axis=1)
-        closed[idx] = hit.all(axis=1) & ((~front).mean(axis=1) <= CLOSED_LOSS)
+    """Cosine-weighted rays from random points of each patch: (escaped fraction, closed mask);
+    see hemisphere.cosine_sample and hemisphere.closed_rows."""
+    escaped, closed, _ = cosine_sample(patches, tracer, tri_owner, eps, n_rays, rng)
     return escaped, closed
 
 

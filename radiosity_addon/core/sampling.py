@@ -58,20 +58,9 @@ def stratified_points(corners, n, rng):
 
 
 def random_points(corners, count, rng):
-    """`count` uniformly random points per patch, exactly area-uniform: (P,count,3).
-
-    Uses rejection-free sampling of the two triangles (0,1,2) and (0,2,3) in proportion to area."""
+    """`count` area-uniform random points per patch: (P,count,3) (see PatchSampler)."""
     P = len(corners)
-    c0, c1, c2, c3 = (corners[:, k][:, None] for k in range(4))
-    a1 = np.linalg.norm(np.cross(c1 - c0, c2 - c0), axis=-1)
-    a2 = np.linalg.norm(np.cross(c2 - c0, c3 - c0), axis=-1)
-    first = rng.random((P, count)) * (a1 + a2) < a1
-    r1, r2 = rng.random((P, count, 1)), rng.random((P, count, 1))
-    s = np.sqrt(r1)
-    b0, b1, b2 = 1 - s, s * (1 - r2), s * r2
-    p_first = b0 * c0 + b1 * c1 + b2 * c2
-    p_second = b0 * c0 + b1 * c2 + b2 * c3
-    return np.where(first[..., None], p_first, p_second)
+    return PatchSampler(corners).sample(np.repeat(np.arange(P), count), rng).reshape(P, count, 3)
 
 
 def tangent_frames(normals):

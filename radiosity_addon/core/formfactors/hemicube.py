@@ -10,8 +10,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..hemisphere import BLOCK_RAYS, closed_rows, first_hits
 from ..sampling import to_world
-from ..transport import CLOSED_LOSS
 
 
 @lru_cache(maxsize=8)
@@ -42,22 +42,17 @@ def hemicube_form_factors(patches, tracer, tri_owner, eps, resolution, progress)
     closed = np.ones(P, dtype=bool)
     dirs, w = hemicube_table(resolution)
     D = len(dirs)
-    block = max(1, (1 << 20) // D)
+    block = max(1, BLOCK_RAYS // D)
     for i0 in range(0, P, block):
         i1 = min(P, i0 + block)
         idx = np.arange(i0, i1)
         nrm = patches.normal[idx]
         o = np.repeat(patches.centroid[idx] + eps * nrm, D, axis=0)
         d = to_world(np.broadcast_to(dirs, (len(idx), D, 3)), nrm).reshape(-1, 3)
-        prim, _ = tracer.intersect(o, d)
+        j, hit, front = first_hits(patches, tracer, tri_owner, o, d)
         rows = np.repeat(np.arange(len(idx)), D)
         weights = np.tile(w, len(idx))
-        hit = prim >= 0
-        j = np.where(hit, tri_owner[np.maximum(prim, 0)], 0)
-        front = hit & (np.einsum("ij,ij->i", d, patches.normal[j]) < 0)
-        lost = np.bincount(rows[~front], weights=weights[~front], minlength=len(idx))
-        escaped = np.bincount(rows[~hit], minlength=len(idx))
-        closed[idx] = (escaped == 0) & (lost <= CLOSED_LOSS)
+        closed[idx] = closed_rows(rows, hit, front, weights, len(idx))
         acc = np.bincount(rows[front] * P + j[front], weights=weights[front], minlength=len(idx) * P)
         F[i0:i1] = acc.reshape(len(idx), P).astype(np.float32)
         progress(i1 / P, "form factors (hemicube)")
