@@ -17,7 +17,8 @@ from .direct import direct_irradiance, hemisphere_probe
 from .lights import Sky
 from .patches import auto_patch_size, count_patches, subdivide
 from .progress import Progress
-from .rays import embree_available, make_tracer, mathutils_available
+from .scene import Scene
+from .rays import backend_available, make_tracer
 from .solvers import SOLVERS, solve
 from .transport import check_memory
 
@@ -77,7 +78,6 @@ class Result:
 
         Arguments left as None keep this result's values."""
         scene = self.scene
-        from .scene import Scene
         new_scene = Scene(scene.vertices, scene.faces,
                           scene.reflectance if reflectance is None else reflectance,
                           scene.emission if emission is None else emission,
@@ -131,7 +131,7 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     needs_rays = form_factors in NEEDS_RAYS or bool(scene.lights)
     tracer = tri_owner = None
     t = time.perf_counter()
-    if needs_rays or (form_factors == "analytic" and _tracer_available(opts["ray_backend"])):
+    if needs_rays or (form_factors == "analytic" and backend_available(opts["ray_backend"])):
         tris, tri_owner = patches.triangles()
         tracer = make_tracer(tris, opts["ray_backend"])
     timings["ray_scene"] = time.perf_counter() - t
@@ -194,7 +194,8 @@ def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
     tol = ctx["tolerance"]
 
     def on_iteration(k, res, B):
-        frac = 0.0 if res <= 0 else min(1.0, max(0.0, np.log(max(res, tol)) / np.log(tol))) if res < 1 else 0.0
+        # residual falls from about 1 to tol: show log-progress along the way
+        frac = float(np.clip(np.log(np.clip(res, tol, 1.0)) / np.log(tol), 0.0, 1.0))
         prog(0.1 + 0.9 * frac, f"solving ({ctx['solver']}, iteration {k}, residual {res:.2e})")
         if ctx.get("preview") is not None:
             ctx["preview"](B, patches)
@@ -213,16 +214,7 @@ def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
     return Result(scene, patches, transport, ctx, emission, rho, direct, B, stats, info)
 
 
-def _tracer_available(backend):
-    if backend == "embree":
-        return embree_available()
-    if backend == "mathutils":
-        return mathutils_available()
-    return embree_available() or mathutils_available()
-
-
 def _validate(scene, form_factors, solver, tolerance, opts):
-    from .scene import Scene
     if not isinstance(scene, Scene):
         raise InvalidScene(f"bake() needs a Scene, got {type(scene).__name__}")
     if form_factors not in METHODS:

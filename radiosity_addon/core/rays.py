@@ -105,6 +105,14 @@ class BVHTracer:
 BACKENDS = {"embree": EmbreeTracer, "mathutils": BVHTracer}
 
 
+def backend_available(backend="auto"):
+    """Whether `backend` ("auto", "embree", "mathutils") can trace rays here."""
+    checks = {"embree": embree_available, "mathutils": mathutils_available}
+    if backend == "auto":
+        return any(check() for check in checks.values())
+    return backend in checks and checks[backend]()
+
+
 def make_tracer(triangles, backend="auto"):
     """A tracer over (T,3,3) triangles. backend: "auto" (embree, else mathutils), "embree", "mathutils"."""
     if backend == "auto":
@@ -118,7 +126,6 @@ def make_tracer(triangles, backend="auto"):
                 "(mathutils.bvhtree); the 'analytic' form factors need no rays")
     if backend not in BACKENDS:
         raise ValueError(f"unknown ray backend {backend!r}; choose from auto, " + ", ".join(BACKENDS))
-    available = embree_available if backend == "embree" else mathutils_available
-    if not available():
+    if not backend_available(backend):
         raise RayBackendUnavailable(f"ray backend {backend!r} is not installed here")
     return BACKENDS[backend](triangles)

@@ -84,7 +84,7 @@ def pair_form_factors(patches, scale, progress, visibility=None, rays_per_pair=1
             G, evals = integ.integrate(r, s, rng)
             F[r, s] = G / area[r]
             F[s, r] = G / area[s]
-        return int(r.size), evals, sum(P - 1 - i for i in range(i0, i1))
+        return int(r.size), evals, (i1 - i0) * (P - 1) - (i0 + i1 - 1) * (i1 - i0) // 2   # sum of P-1-i
 
     workers = workers or min(4, os.cpu_count() or 1)
     total_pairs = P * (P - 1) / 2 or 1
