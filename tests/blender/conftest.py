@@ -31,27 +31,25 @@ def new_material(name):
     return mat
 
 
-def diffuse_material(name, color):
+def shader_material(name, node_type, **inputs):
+    """A material whose output is one shader node of `node_type` with the given input values."""
     mat = new_material(name)
     tree = mat.node_tree
     tree.nodes.clear()
     out = tree.nodes.new("ShaderNodeOutputMaterial")
-    bsdf = tree.nodes.new("ShaderNodeBsdfDiffuse")
-    bsdf.inputs["Color"].default_value = (*color, 1.0)
-    tree.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    node = tree.nodes.new(node_type)
+    for key, value in inputs.items():
+        node.inputs[key].default_value = value
+    tree.links.new(node.outputs[0], out.inputs["Surface"])
     return mat
+
+
+def diffuse_material(name, color):
+    return shader_material(name, "ShaderNodeBsdfDiffuse", Color=(*color, 1.0))
 
 
 def emission_material(name, color, strength):
-    mat = new_material(name)
-    tree = mat.node_tree
-    tree.nodes.clear()
-    out = tree.nodes.new("ShaderNodeOutputMaterial")
-    em = tree.nodes.new("ShaderNodeEmission")
-    em.inputs["Color"].default_value = (*color, 1.0)
-    em.inputs["Strength"].default_value = strength
-    tree.links.new(em.outputs["Emission"], out.inputs["Surface"])
-    return mat
+    return shader_material(name, "ShaderNodeEmission", Color=(*color, 1.0), Strength=strength)
 
 
 def grid(name, size, cuts, location=(0, 0, 0), rotation=(0, 0, 0), material=None):

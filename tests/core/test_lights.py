@@ -82,12 +82,11 @@ def test_uniform_sky_on_open_plane_and_under_a_roof():
 
 
 def test_lights_are_reflected_like_other_energy():
-    """A sun on a white floor under a black-backed white ceiling lights the ceiling via the floor."""
-    ceiling = square(1.0, up=False)
-    sun = SunLight((0, 0, -1), (1, 1, 1))
-    # the ceiling blocks the sun; tilt the sun so it reaches the floor through the open side
-    tilted = SunLight((np.sin(np.radians(80)), 0, -np.cos(np.radians(80))), (1, 1, 1))
-    r = plane_with([tilted], extra=[ceiling], patch_size=0.1)
-    assert r.face_irradiance[1, 0] > 0             # ceiling receives only reflected light
+    """A vertical sun lights the floor (rho 0.5) uniformly and misses the black wall standing on its
+    edge; the wall receives only the floor's reflection: rho S F(wall -> floor), F = 0.200044."""
+    from .closed_forms import perpendicular_rectangles
+    wall = np.array([(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1)], float)      # x = 0, facing +x
+    r = plane_with([SunLight((0, 0, -1), (2, 2, 2))], extra=[wall], patch_size=0.1)
     assert r.direct_irradiance[r.patch_face == 1].max() == 0
-    del sun
+    np.testing.assert_allclose(r.face_radiosity[0], 0.5 * 2.0, rtol=1e-9)
+    np.testing.assert_allclose(r.face_irradiance[1], 0.5 * 2.0 * perpendicular_rectangles(1, 1, 1), rtol=0.005)
