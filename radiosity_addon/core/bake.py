@@ -1,9 +1,17 @@
-"""bake(): the radiosity pipeline (patches -> form factors -> direct light -> solve) and its Result.
+"""bake(): the radiosity pipeline and its Result. Solve coarse, gather fine:
 
-Quantities (linear RGB, per patch unless named face_*):
-- radiosity B, W/m^2: light leaving the front side (exitance). Blender/Cycles radiance is B / pi.
-- irradiance H, W/m^2: light arriving at the front side; B = emission + reflectance * H.
-- direct_irradiance: the part of H that comes straight from the lights (not from surfaces).
+1. elements: every face cut into convex pieces no larger than the patch size;
+2. patches (the unknowns): element sides grouped by clusters.cluster, so the solve's size follows
+   the scene's extent, not its tessellation (form_factors "auto"/"montecarlo"); the pairwise methods
+   ("analytic", "raycast", "hemicube") keep one patch per element of a uniform subdivision;
+3. form factors, direct light at the patches, solve;
+4. Result.irradiance_at(points, normals): the final gather at any surface point (gather.py).
+
+Quantities (linear RGB, per patch unless named face_* or *_at):
+- radiosity B, W/m^2: light leaving a patch's side (exitance). Blender/Cycles radiance is B / pi.
+- irradiance H, W/m^2: light arriving at that side; B = emission + reflectance * H.
+- direct_irradiance: the part of H that comes straight from lights and the sky (emitting surfaces
+  reach it through the form factors, exact ones for small emitters).
 """
 import resource
 import time
@@ -11,33 +19,49 @@ import warnings
 
 import numpy as np
 
+from .clusters import PatchSet, cluster, single
+from .contacts import Contacts, side_emission
+from .direct import hemisphere_probe, patch_direct
+from .elements import make_elements
 from .errors import InvalidScene, RadiosityWarning
 from .formfactors import METHODS, NEEDS_RAYS, compute_transport
-from .direct import direct_irradiance, hemisphere_probe
+from .formfactors.clustered import clustered_form_factors
+from .gather import Gather
+from .lighting import bright_emitters, exact_light_columns
 from .lights import Sky
 from .patches import auto_patch_size, count_patches, subdivide
 from .progress import Progress
-from .scene import Scene
 from .rays import backend_available, make_tracer
+from .sampling import stratified_points
+from .scene import Scene
 from .solvers import SOLVERS, solve
-from .transport import check_memory
+from .tracing import ElementRays
+from .transport import CLOSED_LOSS, Transport, balance, check_memory, symmetrize
+
+FORM_FACTORS = ("auto",) + METHODS
+#: Methods that solve on clusters of element sides (the others need one convex patch per element).
+CLUSTERED = ("auto", "montecarlo")
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
                 sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
-                preview=None)
-
+                preview=None, gather_rays=256, gather_light_samples=64)
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
 RAY_BUDGET = 3e6
+#: Contact tolerance in ray epsilons: face sides closer than this touch.
+CONTACT_EPS = 4.0
 
 
 class Result:
-    """Output of bake(); see the module docstring for units. Re-solve with relight()."""
+    """Output of bake(); see the module docstring for units. Re-solve with relight(); gather at any
+    point with irradiance_at() / radiosity_at()."""
 
-    def __init__(self, scene, patches, transport, context, emission, reflectance, direct, radiosity,
-                 stats, solve_info):
+    def __init__(self, scene, elements, layout, patches, transport, context, emission, reflectance, direct,
+                 radiosity, stats, solve_info):
         self.scene = scene
-        self.patches = patches
+        self.elements = elements                  # convex pieces (patches.Patches)
+        self.layout = layout                      # clusters.PatchSet: element sides -> patches
+        self.patches = patches                    # the solve's patches (PatchSet, or Patches)
         self.transport = transport
         self._context = context
         self.emission = emission                  # (P,3) W/m^2
@@ -47,6 +71,7 @@ class Result:
         self.irradiance = direct + transport.matvec(radiosity)
         self.stats = stats
         self.solve_info = solve_info
+        self._gather = None
 
     @property
     def patch_face(self):
@@ -56,21 +81,73 @@ class Result:
     def patch_area(self):
         return self.patches.area
 
-    def _face_mean(self, values):
+    @property
+    def patch_visible_area(self):
+        """(P,) m^2 of each patch that is open to the scene: its area less the parts buried inside
+        objects or touching another face (clustered patches; the full area for pairwise ones)."""
+        return self.transport.area
+
+    def _face_mean(self, values, side=0):
+        """Area-weighted mean of per-patch values over each face's elements on `side`."""
         F = self.scene.n_faces
-        w = self.patches.area
-        num = np.stack([np.bincount(self.patches.face, weights=values[:, c] * w, minlength=F)
+        el, lay = self.elements, self.layout
+        sp = lay.side_patch[:, side]
+        ok = sp >= 0
+        w = el.area[ok]
+        num = np.stack([np.bincount(el.face[ok], weights=values[sp[ok], c] * w, minlength=F)
                         for c in range(values.shape[1])], axis=1)
-        return num / np.bincount(self.patches.face, weights=w, minlength=F)[:, None]
+        den = np.bincount(el.face[ok], weights=w, minlength=F)
+        return num / np.where(den > 0, den, 1.0)[:, None]
 
     @property
     def face_radiosity(self):
-        """(F,3) area-weighted mean of B over each face's patches."""
+        """(F,3) area-weighted mean of B over each face's front side."""
         return self._face_mean(self.radiosity)
 
     @property
     def face_irradiance(self):
         return self._face_mean(self.irradiance)
+
+    @property
+    def face_radiosity_back(self):
+        """(F,3) the same for the back side of two-sided faces (0 for one-sided faces)."""
+        return self._face_mean(self.radiosity, side=1)
+
+    # ------------------------------------------------------------------ final gather
+    def gatherer(self):
+        """The Gather that irradiance_at uses (built once, on first use)."""
+        if self._gather is None:
+            ctx = self._context
+            if ctx["rays"] is None:
+                _ensure_rays(self.scene, self.elements, ctx)
+            lay = self.layout
+            side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
+            emitters, _ = bright_emitters(self.scene, self.elements, lay)
+            self._gather = Gather(self.scene, self.elements, ctx["rays"], ctx["contacts"], side_b,
+                                  self.scene.lights, emitters, ctx["gather_rays"], ctx["gather_light_samples"])
+        return self._gather
+
+    def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None):
+        """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
+        computed at each point: direct light with exact visibility, the final gather from the
+        solution (gather.py). faces: (N,) face index of each point, or -1 / None for points on no
+        face; with it, points touching another face face to face read that face's radiosity and the
+        ray origin is lifted along the face's own normal. return_valid: also return (N,) bool, False
+        for points that lie inside an object (most of their rays reach one-sided backs)."""
+        x, n, f = _points(points, normals, faces, self.scene.n_faces)
+        H, valid = self.gatherer().irradiance(x, n, f, seed=self._context["seed"], progress=progress)
+        return (H, valid) if return_valid else H
+
+    def radiosity_at(self, points, normals, faces, return_valid=False, progress=None):
+        """(N,3) W/m^2 leaving surface points on faces (N,): the face's emission on that side plus its
+        reflectance times irradiance_at (Blender radiance: divide by pi)."""
+        x, n, f = _points(points, normals, faces, self.scene.n_faces)
+        if (f < 0).any():
+            raise InvalidScene("radiosity_at needs the face of every point (a face index >= 0)")
+        H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress)
+        side = (np.einsum("ij,ij->i", n, self.scene.face_normal[f]) < 0)
+        B = side_emission(self.scene, f, side.astype(np.int64)) + self.scene.reflectance[f] * H
+        return (B, valid) if return_valid else B
 
     def relight(self, emission=None, lights=None, reflectance=None, solver=None, tolerance=None,
                 progress=None, preview=None):
@@ -81,31 +158,65 @@ class Result:
         new_scene = Scene(scene.vertices, scene.faces,
                           scene.reflectance if reflectance is None else reflectance,
                           scene.emission if emission is None else emission,
-                          scene.lights if lights is None else lights)
+                          scene.lights if lights is None else lights, two_sided=scene.two_sided)
         ctx = dict(self._context)
         if solver is not None:
             ctx["solver"] = solver
         if tolerance is not None:
             ctx["tolerance"] = tolerance
         ctx["preview"] = preview
-        return _light_and_solve(new_scene, self.patches, self.transport, ctx, Progress(progress),
-                                dict(self.stats), time.perf_counter())
+        layout = _relayout(new_scene, self.elements, self.layout)
+        patches = layout if isinstance(self.patches, PatchSet) else self.patches
+        return _light_and_solve(new_scene, self.elements, layout, patches, self.transport, ctx,
+                                Progress(progress), dict(self.stats), time.perf_counter())
 
 
-def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", tolerance=1e-4, seed=0,
+def _points(points, normals, faces, n_faces):
+    x = np.asarray(points, dtype=np.float64)
+    n = np.asarray(normals, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3 or n.shape != x.shape:
+        raise InvalidScene(f"points and normals must both have shape (N,3), got {x.shape} and {n.shape}")
+    if not (np.isfinite(x).all() and np.isfinite(n).all()):
+        raise InvalidScene("points and normals must be finite")
+    length = np.linalg.norm(n, axis=1)
+    if (length == 0).any():
+        raise InvalidScene(f"normal {int(np.flatnonzero(length == 0)[0])} is the zero vector")
+    if faces is None:
+        f = np.full(len(x), -1, dtype=np.int64)
+    else:
+        f = np.asarray(faces, dtype=np.int64).reshape(-1)
+        if f.shape != (len(x),) or (f >= n_faces).any() or (f < -1).any():
+            raise InvalidScene(f"faces must hold one face index (or -1) per point, in -1..{n_faces - 1}")
+    return x, n / length[:, None], f
+
+
+def _relayout(scene, elements, layout):
+    """The same grouping with the patch reflectance and emission of a new scene."""
+    lay = PatchSet(**{k: getattr(layout, k) for k in layout.__dataclass_fields__})
+    e, s = lay.members[:, 0], lay.members[:, 1]
+    a = elements.area[e]
+    mp = lay.member_patch
+    f = elements.face[e]
+    P = len(lay)
+    for name, per_face in (("reflectance", scene.reflectance), ("emission", scene.emission)):
+        v = np.stack([np.bincount(mp, weights=a * per_face[f, c], minlength=P) for c in range(3)], axis=1)
+        setattr(lay, name, v / lay.area[:, None])
+    return lay
+
+
+def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tolerance=1e-4, seed=0,
          progress=None, **options):
-    """Compute radiosity for `scene`. See the package README / docs for every option.
+    """Compute radiosity for `scene`. See docs/core.md for every option.
 
-    patch_size: longest patch edge in metres (None: about 2000 patches over the scene).
-    form_factors: "analytic", "raycast", "hemicube" or "montecarlo".
+    patch_size: patch size in metres (None: about 2000 patches over the scene).
+    form_factors: "auto" (= "montecarlo": cosine-weighted rays between clustered patches),
+    "analytic", "raycast" or "hemicube" (one patch per element of a uniform subdivision).
     solver: "direct", "jacobi", "gauss_seidel", "southwell" or "conjugate_gradient".
     progress: callable(fraction, message); returning False cancels (raises Cancelled).
-    options: rays_per_pair (raycast visibility rays per distant pair; None: as many as a budget of
-    RAY_BUDGET rays allows, 1 to 8), hemicube_resolution
-    (128), rays_per_patch (montecarlo, 1024), light_samples (n for n x n points per patch, 4),
-    sky_rays (256), probe_rays (closure test, 64), ray_backend ("auto", "embree", "mathutils"),
-    max_memory (bytes; default 80% of available), max_iterations, preview (callable(B (P,3),
-    patches) called with the current radiosity after every solver iteration, for progressive display).
+    options: rays_per_pair, hemicube_resolution (128), rays_per_patch (1024), light_samples (4),
+    sky_rays (256), probe_rays (64), ray_backend ("auto", "embree", "mathutils"), max_memory,
+    max_iterations, preview (callable(B (P,3), patches) after every solver iteration), gather_rays
+    (256 final-gather rays per point), gather_light_samples (64 per soft light per point).
     """
     t_start = time.perf_counter()
     unknown = set(options) - set(DEFAULTS)
@@ -115,7 +226,14 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
     _validate(scene, form_factors, solver, tolerance, opts)
     prog = Progress(progress)
     timings = {}
-    rng = np.random.default_rng(seed)
+    clustered = form_factors in CLUSTERED
+    method = "montecarlo" if clustered else form_factors
+    if not clustered and scene.two_sided.any():
+        raise InvalidScene(f"form_factors={form_factors!r} needs one-sided faces ({int(scene.two_sided.sum())} "
+                           "are two-sided); use form_factors='auto' or pass each side as its own face")
+    if method in NEEDS_RAYS or scene.lights or clustered:
+        if not backend_available(opts["ray_backend"]):
+            make_tracer(np.zeros((1, 3, 3)), opts["ray_backend"])          # raises the clear error
 
     t = time.perf_counter()
     prog(0.0, "subdividing into patches")
@@ -123,72 +241,123 @@ def bake(scene, patch_size=None, form_factors="raycast", solver="gauss_seidel", 
         patch_size = auto_patch_size(scene)
     elif not (isinstance(patch_size, (int, float)) and np.isfinite(patch_size) and patch_size > 0):
         raise InvalidScene(f"patch_size must be a positive length in metres or None, got {patch_size!r}")
-    n = count_patches(scene, patch_size)
-    need = check_memory(n, solver, opts["max_memory"])
-    patches = subdivide(scene, patch_size)
+    if clustered:
+        elements = make_elements(scene, patch_size)
+        layout = cluster(scene, elements, patch_size)
+        patches = layout
+        need = check_memory(len(layout), solver, opts["max_memory"])
+    else:
+        need = check_memory(count_patches(scene, patch_size), solver, opts["max_memory"])
+        elements = subdivide(scene, patch_size)
+        layout = single(scene, elements)
+        patches = elements
     timings["patches"] = time.perf_counter() - t
 
-    needs_rays = form_factors in NEEDS_RAYS or bool(scene.lights)
-    tracer = tri_owner = None
     t = time.perf_counter()
-    if needs_rays or (form_factors == "analytic" and backend_available(opts["ray_backend"])):
-        tris, tri_owner = patches.triangles()
-        tracer = make_tracer(tris, opts["ray_backend"])
-    timings["ray_scene"] = time.perf_counter() - t
     eps = scene.ray_epsilon
-
+    ctx = dict(rays=None, contacts=None, eps=eps, seed=seed, solver=solver, tolerance=tolerance,
+               light_samples=opts["light_samples"], sky_rays=opts["sky_rays"], clustered=clustered,
+               max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"], preview=opts["preview"],
+               gather_rays=opts["gather_rays"], gather_light_samples=opts["gather_light_samples"])
+    if backend_available(opts["ray_backend"]):         # only "analytic" without lights does without
+        _ensure_rays(scene, elements, ctx)
+    rays, contacts = ctx["rays"], ctx["contacts"]
+    timings["ray_scene"] = time.perf_counter() - t
     t = time.perf_counter()
+    if clustered:
+        F, info = clustered_form_factors(scene, elements, layout, rays, contacts, opts["rays_per_patch"], seed,
+                                         prog.sub(0.02, 0.8))
+        prog(0.8, "form factors to small emitters")
+        emitters, _ = bright_emitters(scene, elements, layout)
+        smp = info["samples"]
+        exact_light_columns(F, _visible_area(layout, info), emitters, smp["points"], smp["normals"], smp["valid"],
+                            rays, np.random.default_rng([seed, 3]))
+        transport = _finish_clustered(F, layout, info)
+        ctx["samples"], ctx["escaped"] = info["samples"], info["escaped"]
+    else:
+        transport, ctx["escaped"] = _pairwise(method, scene, elements, rays, eps, seed, opts, prog)
+    timings["form_factors"] = time.perf_counter() - t
+
+    stats = {
+        "n_patches": len(patches), "n_elements": len(elements), "patch_size": float(patch_size),
+        "form_factors": method, "ray_backend": getattr(rays, "name", None), "ray_epsilon": eps,
+        "memory_estimate_bytes": need, "transport_bytes": transport.nbytes,
+        "contact_pieces": len(contacts) if contacts is not None else 0,
+        **{f"ff_{k}": v for k, v in transport.stats.items() if k != "method"},
+    }
+    if method == "raycast":
+        stats["rays_per_pair"] = transport.stats.get("rays_per_pair")
+    stats["timings"] = timings
+    return _light_and_solve(scene, elements, layout, patches, transport, ctx, prog.sub(0.85, 1.0), stats, t_start)
+
+
+def _pairwise(method, scene, patches, rays, eps, seed, opts, prog):
+    """Transport of the pairwise methods on one patch per element, and the escaped fraction."""
+    tracer = rays.tracer if rays is not None else None
+    tri_owner = rays.owner if rays is not None else None
+    rng = np.random.default_rng(seed)
     escaped = closed = None
-    if tracer is not None and (form_factors in ("analytic", "raycast")
-                               or any(isinstance(light, Sky) for light in scene.lights)):
+    has_sky = any(isinstance(light, Sky) for light in scene.lights)
+    if tracer is not None and (method in ("analytic", "raycast") or has_sky):
         prog(0.02, "probing hemispheres")
-        has_sky = any(isinstance(light, Sky) for light in scene.lights)
         n_probe = max(opts["probe_rays"], opts["sky_rays"]) if has_sky else opts["probe_rays"]
         escaped, closed = hemisphere_probe(patches, tracer, tri_owner, eps, n_probe, rng)
         if escaped.any():       # an opening anywhere: a probe can miss a small hole, so no row is
             closed[:] = False   # trusted to be closed (at rho 0.99 a 0.3% row error costs 30%)
-    timings["probe"] = time.perf_counter() - t
-
     rays_per_pair = opts["rays_per_pair"]
     if rays_per_pair is None:          # about half of all pairs can see each other
         rays_per_pair = int(np.clip(RAY_BUDGET / max(1.0, 0.25 * len(patches) ** 2), 1, 8))
-    t = time.perf_counter()
-    transport = compute_transport(form_factors, patches, scene.scale, eps, prog.sub(0.03, 0.85), tracer,
-                                  tri_owner, seed, rays_per_pair, opts["hemicube_resolution"],
-                                  opts["rays_per_patch"], closed)
-    timings["form_factors"] = time.perf_counter() - t
-
-    ctx = dict(tracer=tracer, tri_owner=tri_owner, eps=eps, seed=seed, solver=solver, tolerance=tolerance,
-               escaped=escaped, light_samples=opts["light_samples"], sky_rays=opts["sky_rays"],
-               max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"],
-               preview=opts["preview"])
-    stats = {
-        "n_patches": len(patches), "patch_size": patches.patch_size, "form_factors": form_factors,
-        "ray_backend": getattr(tracer, "name", None), "ray_epsilon": eps,
-        "memory_estimate_bytes": need, "rays_per_pair": rays_per_pair if form_factors == "raycast" else None, "transport_bytes": transport.nbytes,
-        **{f"ff_{k}": v for k, v in transport.stats.items() if k != "method"},
-    }
-    stats["timings"] = timings
-    return _light_and_solve(scene, patches, transport, ctx, prog.sub(0.85, 1.0), stats, t_start)
+    transport = compute_transport(method, patches, scene.scale, eps, prog.sub(0.03, 0.85), tracer, tri_owner, seed,
+                                  rays_per_pair, opts["hemicube_resolution"], opts["rays_per_patch"], closed)
+    transport.stats["rays_per_pair"] = rays_per_pair if method == "raycast" else None
+    return transport, escaped
 
 
-def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
+def _visible_area(layout, info):
+    return np.maximum(layout.area * info["valid"], 1e-9 * layout.area)
+
+
+def _finish_clustered(F, layout, info):
+    """Reciprocity and row balance of the clustered rays' F (see transport.symmetrize / balance)."""
+    area = _visible_area(layout, info)
+    n = info["rays_per_patch"] * np.maximum(info["valid"], 1e-9)
+    hits = F.sum(axis=1, dtype=np.float64)
+    rel_err = np.sqrt((1 - np.minimum(hits, 1)) / (np.maximum(hits, 1e-12) * n))
+    target = np.where(info["closed"], 1.0, np.where(rel_err <= 0.01, hits, np.nan))
+    symmetrize(F, area)
+    raw = F.sum(axis=1, dtype=np.float64)
+    change, iters = balance(F, area, target)
+    rows = F.sum(axis=1, dtype=np.float64)
+    stats = {"rays_per_patch": info["rays_per_patch"], "row_sum_raw_max": float(raw.max()),
+             "row_sum_max": float(rows.max()), "row_sum_min": float(rows.min()),
+             "closed_patches": int(info["closed"].sum()), "balance_change": change, "balance_iterations": iters,
+             "valid_share_min": float(info["valid"].min()), "lost_max": float(info["lost"].max())}
+    return Transport(F, area, "montecarlo", stats)
+
+
+def _light_and_solve(scene, elements, layout, patches, transport, ctx, prog, stats, t_start):
     timings = dict(stats.get("timings", {}))
     rng = np.random.default_rng([ctx["seed"], 1])
     if not scene.has_light():
         warnings.warn("scene has no emitters and no lights: radiosity is zero everywhere",
                       RadiosityWarning, stacklevel=3)
-    if scene.lights and ctx["tracer"] is None:      # relit with lights after a ray-free bake
-        tris, ctx["tri_owner"] = patches.triangles()
-        ctx["tracer"] = make_tracer(tris, ctx["ray_backend"])
+    if scene.lights and ctx["rays"] is None:            # relit with lights after a ray-free bake
+        _ensure_rays(scene, elements, ctx)
+    rays, clustered = ctx["rays"], ctx["clustered"]
     t = time.perf_counter()
     prog(0.0, "direct light")
-    direct, dstats = direct_irradiance(scene.lights, patches, ctx["tracer"], ctx["tri_owner"], ctx["eps"], rng,
-                                       ctx["light_samples"], sky_rays=ctx["sky_rays"], escaped=ctx["escaped"])
+    if clustered:
+        smp = ctx["samples"]
+        w = smp["valid"].astype(np.float64)
+        w /= np.maximum(w.sum(axis=1, keepdims=True), 1)
+        direct, cast = patch_direct(scene.lights, [], smp["points"], smp["normals"], w, rays, rng,
+                                    ctx["light_samples"], ctx["escaped"])
+    else:
+        direct, cast = _pairwise_direct(scene, patches, rays, rng, ctx)
     timings["direct_light"] = time.perf_counter() - t
 
-    rho = scene.reflectance[patches.face]
-    emission = scene.emission[patches.face]
+    rho = layout.reflectance
+    emission = layout.emission
     e = emission + rho * direct
     t = time.perf_counter()
     tol = ctx["tolerance"]
@@ -203,22 +372,39 @@ def _light_and_solve(scene, patches, transport, ctx, prog, stats, t_start):
     kwargs = {"tol": tol, "callback": on_iteration}
     if ctx["max_iterations"]:
         kwargs["maxiter"] = ctx["max_iterations"]
-    B, info = solve(ctx["solver"], transport.F, rho, e, patches.area, **kwargs)
+    B, info = solve(ctx["solver"], transport.F, rho, e, transport.area, **kwargs)
     timings["solve"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t_start
-    rays = getattr(ctx["tracer"], "rays_cast", 0)
     stats.update(solver=ctx["solver"], iterations=info.iterations, residual=info.residual,
-                 converged=info.converged, rays=int(rays), shadow_rays=dstats["shadow_rays"],
+                 converged=info.converged, rays=int(getattr(rays, "rays_cast", 0)), shadow_rays=int(cast),
                  peak_rss_bytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, timings=timings)
     prog(1.0, "done")
-    return Result(scene, patches, transport, ctx, emission, rho, direct, B, stats, info)
+    return Result(scene, elements, layout, patches, transport, ctx, emission, rho, direct, B, stats, info)
+
+
+def _ensure_rays(scene, elements, ctx):
+    ctx["rays"] = ElementRays(scene, elements, ctx["ray_backend"])
+    ctx["contacts"] = Contacts(scene, CONTACT_EPS * ctx["eps"])
+
+
+def _pairwise_direct(scene, patches, rays, rng, ctx):
+    """Direct light of the pairwise path: light_samples x light_samples stratified points per patch."""
+    if not scene.lights:
+        return np.zeros((len(patches), 3)), 0
+    pts, w = stratified_points(patches.corners, ctx["light_samples"], rng)
+    nrm = np.broadcast_to(patches.normal[:, None], pts.shape)
+    escaped = ctx.get("escaped")
+    if escaped is None and any(isinstance(light, Sky) for light in scene.lights):
+        escaped, _ = hemisphere_probe(patches, rays.tracer, rays.owner, ctx["eps"], ctx["sky_rays"], rng)
+        ctx["escaped"] = escaped
+    return patch_direct(scene.lights, [], pts, nrm, w, rays, rng, ctx["light_samples"], escaped)
 
 
 def _validate(scene, form_factors, solver, tolerance, opts):
     if not isinstance(scene, Scene):
         raise InvalidScene(f"bake() needs a Scene, got {type(scene).__name__}")
-    if form_factors not in METHODS:
-        raise InvalidScene(f"unknown form_factors {form_factors!r}; choose from " + ", ".join(METHODS))
+    if form_factors not in FORM_FACTORS:
+        raise InvalidScene(f"unknown form_factors {form_factors!r}; choose from " + ", ".join(FORM_FACTORS))
     if solver not in SOLVERS:
         raise InvalidScene(f"unknown solver {solver!r}; choose from " + ", ".join(SOLVERS))
     if not (isinstance(tolerance, (int, float)) and 0 < tolerance < 1):
@@ -228,7 +414,7 @@ def _validate(scene, form_factors, solver, tolerance, opts):
     elif not (isinstance(opts["rays_per_pair"], (int, np.integer)) and opts["rays_per_pair"] >= 1):
         raise InvalidScene(f"rays_per_pair must be a positive integer or None, got {opts['rays_per_pair']!r}")
     for key in ("hemicube_resolution", "rays_per_patch", "light_samples", "sky_rays",
-                "probe_rays"):
+                "probe_rays", "gather_rays", "gather_light_samples"):
         v = opts[key]
         if not (isinstance(v, (int, np.integer)) and v >= 1):
             raise InvalidScene(f"{key} must be a positive integer, got {v!r}")

@@ -3,8 +3,12 @@
 Units (all colours are linear RGB triples):
 - PointLight.power: radiant power in W, emitted uniformly over the sphere (intensity P/(4 pi) W/sr).
   Irradiance on a facing surface at distance d: P / (4 pi d^2). A spot cone only masks that
-  intensity (as in Blender/Cycles): it does not concentrate it.
+  intensity (as in Blender/Cycles): it does not concentrate it. With a radius r > 0 the light is a
+  uniformly bright sphere of radiance P / (4 pi^2 r^2) (Cycles' sphere lamp): the same irradiance
+  where the whole sphere is above the horizon, soft shadows, and the spot mask applied per direction.
 - SunLight.irradiance: W/m^2 on a surface facing the sun; direction is the way the light travels.
+  With an angle a > 0 (full angular diameter, radians) the sun is a disc of uniform radiance
+  S / (pi sin^2(a/2)) (Cycles' sun), which gives S on a facing surface and soft shadows.
 - AreaLight.exitance: W/m^2 leaving the light's front side (the CCW side of its corners); a
   Lambertian emitter, so irradiance = exitance * F(dA -> light). It neither blocks nor reflects.
 - Sky.radiance: uniform W/(m^2 sr) from every direction that escapes the scene; an unoccluded
@@ -39,6 +43,16 @@ def _vec(value, name, light, unit=False):
     return a
 
 
+def _length(value, name, light):
+    try:
+        a = float(value)
+    except (TypeError, ValueError):
+        raise InvalidScene(f"{light}: {name} must be a number >= 0, got {value!r}") from None
+    if not (np.isfinite(a) and a >= 0):
+        raise InvalidScene(f"{light}: {name} must be a finite number >= 0, got {value!r}")
+    return a
+
+
 @dataclass
 class PointLight:
     """Point or spot light. spot_angle: full cone angle in radians (None = omnidirectional);
@@ -48,10 +62,12 @@ class PointLight:
     spot_direction: np.ndarray = None
     spot_angle: float = None
     spot_blend: float = 0.0
+    radius: float = 0.0
 
     def __post_init__(self):
         self.position = _vec(self.position, "position", "PointLight")
         self.power = _rgb(self.power, "power", "PointLight")
+        self.radius = _length(self.radius, "radius", "PointLight")
         if self.spot_angle is not None:
             if self.spot_direction is None:
                 raise InvalidScene("PointLight: a spot_angle needs a spot_direction")
@@ -81,10 +97,14 @@ class SunLight:
     """Distant light: parallel rays travelling along `direction`, irradiance in W/m^2."""
     direction: np.ndarray
     irradiance: np.ndarray
+    angle: float = 0.0
 
     def __post_init__(self):
         self.direction = _vec(self.direction, "direction", "SunLight", unit=True)
         self.irradiance = _rgb(self.irradiance, "irradiance", "SunLight")
+        self.angle = _length(self.angle, "angle", "SunLight")
+        if self.angle >= np.pi:
+            raise InvalidScene(f"SunLight: angle must be below pi radians, got {self.angle}")
 
     def is_nonzero(self):
         return bool(self.irradiance.any())

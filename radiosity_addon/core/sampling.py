@@ -111,3 +111,23 @@ class PatchSampler:
         b1, b2 = (s * (1 - r2))[:, None], (s * r2)[:, None]
         first = (r0 < t[:, 12])[:, None]
         return t[:, 0:3] + np.where(first, b1 * t[:, 3:6] + b2 * t[:, 6:9], b1 * t[:, 6:9] + b2 * t[:, 9:12])
+
+
+def quad_points(corners, u):
+    """Area-uniform points (...,3) on planar quads / triangles `corners` (...,4,3) for uniforms
+    u (...,2), broadcast together. u[...,0] picks one of the two triangles along the 0-2 diagonal
+    in proportion to its area and then a radius (square-root map), u[...,1] the position across,
+    so stratified u give stratified points."""
+    c = corners
+    a1 = np.linalg.norm(np.cross(c[..., 1, :] - c[..., 0, :], c[..., 2, :] - c[..., 0, :]), axis=-1)
+    a2 = np.linalg.norm(np.cross(c[..., 2, :] - c[..., 0, :], c[..., 3, :] - c[..., 0, :]), axis=-1)
+    split = a1 / (a1 + a2)
+    w = u[..., 0]
+    first = w < split
+    r1 = np.where(first, w / np.maximum(split, 1e-300), (w - split) / np.maximum(1 - split, 1e-300))
+    s = np.sqrt(np.clip(r1, 0.0, 1.0))
+    b1, b2 = (s * (1 - u[..., 1]))[..., None], (s * u[..., 1])[..., None]
+    p0 = c[..., 0, :]
+    pa = np.where(first[..., None], c[..., 1, :], c[..., 2, :])
+    pb = np.where(first[..., None], c[..., 2, :], c[..., 3, :])
+    return p0 + b1 * (pa - p0) + b2 * (pb - p0)

@@ -10,6 +10,10 @@ Units and conventions
   emitter of radiance L has exitance pi * L.
 - lights: PointLight / SunLight / AreaLight / Sky objects (see lights.py); their direct light is
   computed at the receiving patches and then reflected like any other energy.
+- two_sided: (F,) bool (or one bool for all faces). A two-sided face receives, reflects and emits on
+  both sides, with the same reflectance and emission on each (as Cycles shades every face); its back
+  is its own surface, not a second, coincident face. Only the clustered ("montecarlo"/"auto") path
+  supports it; the pairwise methods need one-sided faces.
 """
 import warnings
 
@@ -38,12 +42,13 @@ class Scene:
     listed in face_convex), scale: bounding-box diagonal in metres.
     """
 
-    def __init__(self, vertices, faces, reflectance, emission, lights=()):
+    def __init__(self, vertices, faces, reflectance, emission, lights=(), two_sided=False):
         self.vertices = _as_vertices(vertices)
         self.faces = _as_faces(faces, len(self.vertices))
         nf = len(self.faces)
         self.reflectance = _per_face(reflectance, nf, "reflectance")
         self.emission = _per_face(emission, nf, "emission")
+        self.two_sided = _per_face_flag(two_sided, nf, "two_sided")
         bad = np.flatnonzero((self.reflectance >= 1.0).any(axis=1))
         if bad.size:
             raise InvalidScene(
@@ -158,6 +163,15 @@ def _as_faces(faces, nv):
             raise InvalidScene(f"face {f} repeats a vertex: {idx.tolist()}")
         out.append(idx)
     return out
+
+
+def _per_face_flag(values, nf, name):
+    a = np.asarray(values)
+    if a.ndim == 0:
+        a = np.full(nf, bool(a))
+    if a.shape != (nf,) or a.dtype.kind not in "bui":
+        raise InvalidScene(f"{name} must be one bool or one per face ({nf},), got shape {a.shape}")
+    return a.astype(bool)
 
 
 def _per_face(values, nf, name):

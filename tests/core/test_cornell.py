@@ -19,11 +19,12 @@ CYCLES = {
 
 
 def surface_means(result, scene, groups):
-    """Area-weighted mean radiance per surface. The floor's visible part: no light reaches the floor
-    under the blocks (B = 0 there), so its mean is the floor's total B*A over the floor area minus
-    the blocks' footprints (exact polygon areas), whatever patches straddle the footprints' edges."""
+    """Area-weighted mean radiance per surface, weighted by each patch's visible area. The floor's
+    visible part: the floor under the blocks is either left out of its patches (clustered patches:
+    it is buried) or reads B = 0 (pairwise methods), so its mean is the floor's total B*A over the
+    floor area minus the blocks' footprints (exact polygon areas)."""
     L = result.radiosity / np.pi
-    A = result.patch_area
+    A = result.patch_visible_area
     means = {}
     for name in ("back", "red", "green", "ceiling"):
         sel = np.isin(result.patch_face, groups[name])

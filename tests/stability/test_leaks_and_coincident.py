@@ -36,10 +36,11 @@ def test_wall_on_floor_keeps_the_far_side_dark(method, light, thickness):
     black back (or its unlit far face) and the open sky, so its irradiance is exactly 0."""
     scene = wall_on_floor(light, thickness)
     result = quiet_bake(scene, patch_size=0.25, form_factors=method, solver="direct")
-    p = result.patches
+    p = result.layout
+    lo, hi = p.bounds(result.elements)
     floor = p.face == 0
-    far = floor & (p.corners[:, :, 0].min(axis=1) >= 1.0 + thickness - 1e-9)
-    near = floor & (p.corners[:, :, 0].max(axis=1) <= 1.0 + 1e-9)
+    far = floor & (lo[:, 0] >= 1.0 + thickness - 1e-9)
+    near = floor & (hi[:, 0] <= 1.0 + 1e-9)
     H = result.irradiance[:, 0]
     assert H[near].mean() > 0.1
     assert H[far].max() == 0.0

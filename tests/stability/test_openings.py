@@ -41,8 +41,12 @@ def box_with_hole(hole, rho, black_patch):
 def brightness_ratio(hole, rho, method):
     open_ = quiet_bake(box_with_hole(hole, rho, False), patch_size=0.2, form_factors=method, solver="direct")
     shut = quiet_bake(box_with_hole(hole, rho, True), patch_size=0.2, form_factors=method, solver="direct")
-    n = len(open_.patches)
-    return open_.radiosity[:, 0].mean() / shut.radiosity[:n, 0].mean() - 1
+    n = open_.scene.n_faces                       # the box's faces, in both scenes
+
+    def box_mean(result):
+        box = result.patch_face < n
+        return (result.radiosity[box, 0] * result.patch_area[box]).sum() / result.patch_area[box].sum()
+    return box_mean(open_) / box_mean(shut) - 1
 
 
 def test_watertight_box_stays_closed_despite_edge_grazing_rays():

@@ -1,0 +1,102 @@
+"""Form factors between patches made of element sides: cosine-weighted rays from sample points.
+
+Every patch gets M sample points (the R2 pattern shifted at random, mapped area-uniformly over its
+members) and K = ORIGIN_RAYS stratified cosine-weighted directions from each. F_ij is the fraction of
+patch i's rays whose first hit is a side belonging to patch j. Each sample point is also classified:
+- in contact (contacts.Contacts): it touches another face side face to face. Such a point sees
+  only that side, at zero distance, and that side only sees it: the two form a closed pocket of two
+  parallel plates with its own exact solution (gather.pocket_irradiance), cut off from the rest of
+  the scene. It is left out of the patch (a ray from it would start behind the other side and leak);
+- buried: more than BURIED of its rays reach the back of one-sided faces, so it lies inside some
+  closed object; it is not part of the visible surface and is left out too;
+- valid otherwise. The patch's area for reciprocity is its area times its valid share.
+Rows then sum to the fraction of valid rays that reach a receiving side: 1 in a closed scene, with
+furniture, contacts and self-intersecting meshes, so no light is lost. The sample points, their
+classes and the escaped fraction (sky) are returned for the direct light of the solve.
+"""
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from ..clusters import sample_points, side_normals
+from ..lighting import shifted_pattern
+from ..sampling import cosine_directions, to_world
+
+ORIGIN_RAYS = 16         # directions per sample point (4 x 4 strata)
+BURIED = 0.5             # share of rays reaching one-sided backs above which a point is buried
+BLOCK_RAYS = 1 << 19     # rays per batch
+
+
+def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_patch, seed, progress,
+                           workers=None):
+    """Dense F (P,P) float32 and a dict: valid (P,) share of sample points that are valid or in
+    contact, escaped (P,) and lost (P,) shares of the valid rays, closed (P,) bool, samples
+    (points, normals, origins (P,M,3); valid, contact (P,M) bool), rays_per_patch."""
+    P = len(patches)
+    K = ORIGIN_RAYS
+    M = max(1, int(np.ceil(rays_per_patch / K)))
+    F = np.zeros((P, P), dtype=np.float32)
+    pts = np.zeros((P, M, 3))
+    nrm = np.zeros((P, M, 3))
+    valid = np.zeros((P, M), dtype=bool)
+    contact = np.zeros((P, M), dtype=bool)
+    escaped = np.zeros(P)
+    lost = np.zeros(P)
+    eps = rays.eps
+    normals = side_normals(elements)
+    block = max(1, BLOCK_RAYS // (M * K))
+    blocks = [(b, i0, min(P, i0 + block)) for b, i0 in enumerate(range(0, P, block))]
+
+    def run(job):
+        b, i0, i1 = job
+        rng = np.random.default_rng([seed, 11, b])
+        sub = _Rows(patches, i0, i1)
+        x, e, s = sample_points(sub, elements, shifted_pattern(i1 - i0, M, rng))
+        n = normals[e, s]
+        flat = lambda a: a.reshape(-1, *a.shape[2:])
+        pf, _ = contacts.partner(flat(x), elements.face[flat(e)], flat(s))
+        touching = (pf >= 0).reshape(i1 - i0, M)
+        o = x + eps * n
+        d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
+        oo = np.repeat(flat(o), K, axis=0)
+        he, hs, _, hl = rays.first_hit(oo, d.reshape(-1, 3))
+        target = np.where((he >= 0) & ~hl, patches.side_patch[np.maximum(he, 0), hs], -1)
+        target = target.reshape(i1 - i0, M, K)
+        hl = hl.reshape(i1 - i0, M, K)
+        miss = (he < 0).reshape(i1 - i0, M, K)
+        ok = ~touching & (hl.sum(axis=2) <= BURIED * K)
+        row = np.broadcast_to(np.arange(i1 - i0)[:, None, None], target.shape)
+        use = ok[..., None] & (target >= 0)
+        counts = np.bincount(row[use] * P + target[use], minlength=(i1 - i0) * P).reshape(i1 - i0, P)
+        denom = K * ok.sum(axis=1)
+        safe = np.maximum(denom, 1)
+        F[i0:i1] = (counts / safe[:, None]).astype(np.float32)
+        escaped[i0:i1] = (ok[..., None] & miss).sum(axis=(1, 2)) / safe
+        lost[i0:i1] = (ok[..., None] & hl).sum(axis=(1, 2)) / safe
+        pts[i0:i1], nrm[i0:i1], valid[i0:i1], contact[i0:i1] = x, n, ok, touching
+        return i1 - i0
+
+    workers = workers or min(2, os.cpu_count() or 1)
+    done = 0
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for k in pool.map(run, blocks):
+            done += k
+            progress(done / P, "form factors (patch rays)")
+    share = valid.mean(axis=1)
+    closed = (share > 0) & (escaped == 0) & (lost <= 0.005)
+    info = {"valid": share, "escaped": escaped, "lost": lost, "closed": closed, "rays_per_patch": M * K,
+            "origins_per_patch": M,
+            "samples": {"points": pts, "normals": nrm, "origins": pts + eps * nrm, "valid": valid,
+                        "contact": contact}}
+    return F, info
+
+
+class _Rows:
+    """The patches i0:i1 of a PatchSet, as sample_points needs them."""
+
+    def __init__(self, patches, i0, i1):
+        lo, hi = patches.first[i0], patches.first[i1]
+        self.members = patches.members[lo:hi]
+        self.first = patches.first[i0:i1 + 1] - lo
+        self.area = patches.area[i0:i1]

@@ -1,0 +1,187 @@
+"""Final gather: the irradiance at any surface point, computed at the point from the solution.
+
+The solve gives one radiosity per patch; what a user sees is a value per vertex corner or texel.
+Gather.irradiance(points, normals) computes, at each point x with unit normal n (W/m^2 arriving at
+the side n points to):
+1. direct light from every light (lighting.light_irradiance): exact form factors and shadow rays
+   to stratified samples, deterministic for a seed;
+2. small emitting surfaces (lighting.bright_emitters) the same way: the exact form factor to each
+   of their element sides times the visible fraction times that side's radiosity;
+3. the sky and the light from all other surfaces, from `rays` stratified cosine-weighted rays: an
+   escaping ray brings pi L_sky, a ray hitting an element side brings that side's radiosity;
+4. near elements exactly: an element is *near* x when its centroid lies within NEAR_FACTOR of its
+   diameters. Such an element subtends about 1/(2 pi NEAR_FACTOR^2) = 1/57 of the hemisphere or
+   more, which 256 rays would see only about 4 times, an estimate that errs by about half its
+   value; instead the element contributes its exact point-to-polygon form factor times its visible
+   fraction (NEAR_SAMPLES shadow rays, ratio estimator) times its radiosity. The rays that hit
+   neither a near element nor a small emitter estimate the rest: their mean value times the share
+   of the hemisphere that 2. and 4. leave. This removes the noise of crevices, corners and contacts, where nearby surfaces
+   fill much of the hemisphere, and a closed scene of uniform radiosity reads exactly that
+   radiosity at every point.
+Points on a face side (faces given) that touch another side face to face (contacts) see only that
+side: they read the pocket's exact irradiance (contacts.pocket_irradiance), dark unless both emit. A point is *invalid* when more than half of its rays
+reach the back of one-sided faces: it lies inside an object, and its value means nothing.
+"""
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .clusters import side_normals
+from .contacts import pocket_irradiance
+from .formfactors.clustered import BURIED
+from .formfactors.kernel import point_to_polygon
+from .lighting import light_irradiance, shifted_pattern
+from .lights import Sky
+from .sampling import cosine_directions, quad_points, to_world
+from .tracing import dot
+
+NEAR_FACTOR = 3.0
+NEAR_SAMPLES = 8
+BLOCK = 1024          # points per batch
+
+
+class Gather:
+    """Gathers from a solution. side_radiosity (E,2,3): the radiosity leaving each element side;
+    emitters: lighting.Emitter groups of small emitting element sides (their `sides` set)."""
+
+    def __init__(self, scene, elements, rays, contacts, side_radiosity, lights, emitters,
+                 gather_rays=256, light_samples=64):
+        self.scene, self.elements, self.rays, self.contacts = scene, elements, rays, contacts
+        self.side_radiosity = side_radiosity
+        self.lights = [l for l in lights if not isinstance(l, Sky)]
+        sky = [l for l in lights if isinstance(l, Sky)]
+        self.sky = sky[0].radiance if sky else None
+        self.emitters = emitters
+        self.emitting_side = np.zeros((len(elements), 2), dtype=bool)
+        for em in emitters:
+            self.emitting_side[em.sides[:, 0], em.sides[:, 1]] = True
+        self.gather_rays, self.light_samples = int(gather_rays), int(light_samples)
+        c = elements.corners
+        self.diameter = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
+        self.side_normal = side_normals(elements)
+        self.rays_cast = 0
+
+    def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None):
+        """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
+        index of each point (-1 or None: a free point), which enables contact and side handling."""
+        x = np.ascontiguousarray(points, dtype=np.float64)
+        n = np.asarray(normals, dtype=np.float64)
+        n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        N = len(x)
+        f = np.full(N, -1, dtype=np.int64) if faces is None else np.asarray(faces, dtype=np.int64)
+        H = np.zeros((N, 3))
+        valid = np.ones(N, dtype=bool)
+        blocks = [(b, s, min(N, s + BLOCK)) for b, s in enumerate(range(0, N, BLOCK))]
+        counts = []
+
+        def run(job):
+            b, s0, s1 = job
+            rng = np.random.default_rng([seed, 17, b])
+            H[s0:s1], valid[s0:s1], c = self._block(x[s0:s1], n[s0:s1], f[s0:s1], rng)
+            counts.append(c)
+            return s1 - s0
+
+        done = 0
+        with ThreadPoolExecutor(max_workers=workers or min(2, os.cpu_count() or 1)) as pool:
+            for k in pool.map(run, blocks):
+                done += k
+                if progress is not None:
+                    progress(done / max(N, 1), "final gather")
+        self.rays_cast += int(sum(counts))
+        return H, valid
+
+    # ------------------------------------------------------------------ one batch
+    def _block(self, x, n, f, rng):
+        sc, el = self.scene, self.elements
+        m = len(x)
+        on_face = f >= 0
+        fn = sc.face_normal[np.maximum(f, 0)]
+        side = np.where(on_face & (dot(n, fn) < 0), 1, 0)
+        lift = np.where(on_face[:, None], np.where(side[:, None] == 1, -fn, fn), n)   # geometric side normal
+        pf, ps = self.contacts.partner(x, f, side)
+        touching = pf >= 0
+        H = np.zeros((m, 3))
+        if touching.any():
+            t = touching
+            H[t] = pocket_irradiance(sc, f[t], side[t], pf[t], ps[t])
+        free = np.flatnonzero(~touching)
+        valid = np.ones(m, dtype=bool)
+        cast = 0
+        if not free.size:
+            return H, valid, cast
+        xf, nf = x[free], n[free]
+        o = xf + self.rays.eps * lift[free]
+        K = self.gather_rays
+        d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
+        K = d.shape[1]
+        he, hs, _, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3))
+        cast += he.size
+        q = np.repeat(np.arange(free.size), K)
+        e = np.maximum(he, 0)
+        hit = (he >= 0) & ~hl
+        emitter = hit & self.emitting_side[e, hs]
+        hit &= ~emitter
+        near = hit & (np.linalg.norm(el.centroid[e] - xf[q], axis=1) < NEAR_FACTOR * self.diameter[e])
+        far = hit & ~near
+        Hf = np.zeros((free.size, 3))
+        for c in range(3):
+            Hf[:, c] = np.bincount(q[far], weights=self.side_radiosity[he[far], hs[far], c], minlength=free.size)
+        if self.sky is not None:
+            Hf += np.bincount(q[he < 0], minlength=free.size)[:, None] * (np.pi * self.sky)[None]
+        valid[free] = np.bincount(q[hl], minlength=free.size) <= BURIED * K
+        # near elements: exact form factor x visible fraction x radiosity. The other rays estimate
+        # the rest of the hemisphere: their mean times the share the near elements leave (a ratio
+        # estimator, so a closed scene of uniform radiosity reads it exactly at every point)
+        n_far = K - np.bincount(q[near | emitter], minlength=free.size)
+        Hf /= np.maximum(n_far, 1)[:, None]
+        E2 = 2 * len(el)
+        code = np.unique(q[near] * E2 + he[near] * 2 + hs[near])
+        key = np.stack([code // E2, (code % E2) // 2, code % 2], axis=1)
+        near_share = np.zeros(free.size)
+        if len(key):
+            Hn, near_share, c = self._near(xf, nf, o, key, rng)
+            cast += c
+        He = np.zeros((free.size, 3))
+        for em in self.emitters:
+            Fk = em.form_factors(xf, nf)
+            live = np.flatnonzero(Fk.sum(axis=1) > 0)
+            if live.size:
+                frac, c = em.visible_fraction(xf[live], nf[live], o[live], self.rays, rng, self.light_samples,
+                                              self.rays.eps)
+                cast += c
+                He[live] += (Fk[live] @ self.side_radiosity[em.sides[:, 0], em.sides[:, 1]]) * frac[:, None]
+                near_share[live] += Fk[live].sum(axis=1) * frac
+        Hf *= np.maximum(0.0, 1.0 - near_share)[:, None]
+        Hf += He
+        if len(key):
+            Hf += Hn
+        lights, c = light_irradiance(xf, nf, o, self.lights, [], self.rays, rng, self.light_samples)
+        cast += c
+        H[free] = Hf + lights
+        return H, valid, cast
+
+    def _near(self, x, n, o, key, rng):
+        el = self.elements
+        q, e, s = key[:, 0], key[:, 1], key[:, 2]
+        corners = el.corners[e]
+        back = s == 1
+        corners[back] = corners[back][:, ::-1]
+        pn = self.side_normal[e, s]
+        F = point_to_polygon(x[q], n[q], corners, pn)
+        u = shifted_pattern(len(key), NEAR_SAMPLES, rng)                      # points on the element
+        y = quad_points(el.corners[e][:, None], u)
+        v = y - x[q][:, None]
+        r2 = dot(v, v)
+        w = np.maximum(dot(v, n[q][:, None]), 0.0) * np.maximum(-dot(v, pn[:, None]), 0.0) / np.maximum(r2 * r2, 1e-300)
+        live = w > 0
+        vis = np.zeros(w.shape)
+        oo = np.broadcast_to(o[q][:, None], y.shape)
+        vis[live] = self.rays.visible(oo[live], (y + self.rays.eps * pn[:, None])[live])
+        ws = w.sum(axis=1)
+        frac = np.where(ws > 0, (w * vis).sum(axis=1) / np.where(ws > 0, ws, 1.0), 0.0)
+        seen = F * frac
+        contrib = seen[:, None] * self.side_radiosity[e, s]
+        H = np.stack([np.bincount(q, weights=contrib[:, c], minlength=len(x)) for c in range(3)], axis=1)
+        return H, np.bincount(q, weights=seen, minlength=len(x)), int(live.sum())
+

@@ -1,0 +1,288 @@
+"""Direct light at surface points: lights and bright emitting surfaces, with exact visibility.
+
+    light_irradiance(points, normals, origins, lights, emitters, rays, rng, samples) -> (N,3) W/m^2
+
+is the irradiance arriving at the front (normal side) of each point straight from the lights:
+- PointLight of radius 0: P / (4 pi) cos / d^2 times one shadow ray; with a radius: the sphere's
+  radiance P / (4 pi^2 r^2) integrated over the cone it subtends, clipped to the hemisphere;
+- SunLight: S cos theta times one shadow ray; with an angle: the disc's radiance S / (pi sin^2(a/2))
+  over its cone;
+- Emitter (AreaLight and bright emitting surfaces): the exact unoccluded form factor to its polygons
+  (Lambert's contour integral) times the visible fraction, estimated by shadow rays to `samples`
+  points on it and weighted by the point-to-point kernel (a ratio estimator: exact where the light
+  is wholly visible or wholly hidden).
+Soft lights use `samples` directions or points per receiver from a fixed low-discrepancy pattern
+(the R2 sequence) shifted at random per receiver: stratified, deterministic for a seed, and free of
+the banding a pattern shared by all receivers would show. Sky light is not handled here: it comes
+with the hemisphere rays (bake's sample rays, gather's final-gather rays).
+
+`origins` are the points already lifted off their surface (Scene.ray_epsilon along the normal).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .formfactors.kernel import point_to_polygon
+from .lights import AreaLight, PointLight, SunLight
+from .sampling import tangent_frames
+from .tracing import dot
+
+#: The R2 low-discrepancy sequence's step (1/plastic number, 1/plastic number^2).
+_PLASTIC = 1.32471795724474602596
+_R2 = np.array([1 / _PLASTIC, 1 / _PLASTIC ** 2])
+CHUNK = 4096      # receivers per vectorised batch
+
+
+def r2_pattern(n):
+    """(n,2) points of the R2 sequence in [0,1)^2."""
+    return (0.5 + np.arange(1, n + 1)[:, None] * _R2[None]) % 1.0
+
+
+def shifted_pattern(n_points, n, rng):
+    """(n_points, n, 2) uniforms: the R2 pattern shifted at random per point (Cranley-Patterson)."""
+    return (r2_pattern(n)[None] + rng.random((n_points, 1, 2))) % 1.0
+
+
+def cone_directions(axis, cos_max, u):
+    """Directions (N,S,3) uniform in solid angle inside cones about unit `axis` (N,3) with
+    cos(half angle) cos_max (N,); u (N,S,2) uniforms. Returns (directions, solid angle (N,))."""
+    c = 1.0 - u[..., 0] * (1.0 - cos_max[:, None])
+    s = np.sqrt(np.maximum(0.0, 1.0 - c * c))
+    phi = 2 * np.pi * u[..., 1]
+    t, b = tangent_frames(axis)
+    d = (s * np.cos(phi))[..., None] * t[:, None] + (s * np.sin(phi))[..., None] * b[:, None] + c[..., None] * axis[:, None]
+    return d, 2 * np.pi * (1.0 - cos_max)
+
+
+@dataclass
+class Emitter:
+    """Convex polygons (k,K,3), counter-clockwise about their normals (k,3), emitting `exitance`
+    ((k,3) W/m^2) from that side. For emitting surfaces, `sides` (k,2) are the (element, side)
+    pairs the polygons are and `patch` (k,) their patches. Triangles (T,3,3) of the same area serve
+    for sampling points."""
+    polygons: np.ndarray
+    normals: np.ndarray
+    exitance: np.ndarray
+    sides: np.ndarray = None
+    patch: np.ndarray = None
+    triangles: np.ndarray = None
+    tri_normal: np.ndarray = None
+
+    def __post_init__(self):
+        if self.triangles is None:
+            P = self.polygons
+            k, K = P.shape[:2]
+            tris = np.stack([np.repeat(P[:, :1], K - 2, axis=1), P[:, 1:-1], P[:, 2:]], axis=2).reshape(-1, 3, 3)
+            nrm = np.repeat(self.normals, K - 2, axis=0)
+            area = 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+            keep = area > 0
+            self.triangles, self.tri_normal = tris[keep], nrm[keep]
+        t = self.triangles
+        a = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+        self.area = float(a.sum())
+        self._cum = np.cumsum(a) / a.sum()
+
+    @classmethod
+    def from_area_light(cls, light):
+        return cls(light.corners[None], light.normal[None], light.exitance[None])
+
+    def sample(self, u):
+        """Area-uniform points (N,S,3) and their normals for uniforms u (N,S,2): u[...,0] runs along
+        the cumulative area (picks the triangle and one barycentric coordinate), u[...,1] across."""
+        u0 = np.minimum(u[..., 0], 1 - 1e-12)
+        k = np.minimum(np.searchsorted(self._cum, u0, side="right"), len(self._cum) - 1)
+        lo = np.where(k > 0, self._cum[np.maximum(k - 1, 0)], 0.0)
+        r1 = (u0 - lo) / (self._cum[k] - lo)
+        r2 = u[..., 1]
+        s = np.sqrt(r1)
+        t = self.triangles[k]
+        p = t[..., 0, :] + (s * (1 - r2))[..., None] * (t[..., 1, :] - t[..., 0, :]) + (s * r2)[..., None] * (t[..., 2, :] - t[..., 0, :])
+        return p, self.tri_normal[k]
+
+    def form_factors(self, x, n):
+        """Exact unoccluded form factors (N,k) from points x (N,3) with normals n to each polygon."""
+        k, K = self.polygons.shape[:2]
+        N = len(x)
+        xx = np.repeat(x, k, axis=0)
+        nn = np.repeat(n, k, axis=0)
+        poly = np.broadcast_to(self.polygons[None], (N, k, K, 3)).reshape(-1, K, 3)
+        pn = np.broadcast_to(self.normals[None], (N, k, 3)).reshape(-1, 3)
+        return point_to_polygon(xx, nn, poly, pn).reshape(N, k)
+
+    def visible_fraction(self, x, n, o, rays, rng, samples, eps):
+        """(N,) visible fraction of the emitter from points x (origins o, lifted), by shadow rays to
+        `samples` stratified points weighted by the point-to-point kernel (ratio estimator).
+        Returns (fraction, rays cast)."""
+        y, ny = self.sample(shifted_pattern(len(x), samples, rng))      # (N,S,3)
+        v = y - x[:, None]
+        r2 = dot(v, v)
+        w = np.maximum(dot(v, n[:, None]), 0.0) * np.maximum(-dot(v, ny), 0.0) / np.maximum(r2 * r2, 1e-300)
+        live = w > 0
+        vis = np.zeros(w.shape)
+        oo = np.broadcast_to(o[:, None], y.shape)
+        vis[live] = rays.visible(oo[live], (y + eps * ny)[live])
+        ws = w.sum(axis=1)
+        return np.where(ws > 0, (w * vis).sum(axis=1) / np.where(ws > 0, ws, 1.0), 0.0), int(live.sum())
+
+
+def light_irradiance(points, normals, origins, lights, emitters, rays, rng, samples=64, eps=None):
+    """Irradiance (N,3) W/m^2 from `lights` (PointLight, SunLight, AreaLight; others are ignored) and
+    `emitters` (Emitter) at points with unit normals; shadows by `rays` (tracing.ElementRays).
+    Returns (irradiance, shadow rays cast)."""
+    N = len(points)
+    H = np.zeros((N, 3))
+    cast = 0
+    eps = rays.eps if eps is None else eps
+    all_emitters = list(emitters) + [Emitter.from_area_light(l) for l in lights if isinstance(l, AreaLight)]
+    for s0 in range(0, N, CHUNK):
+        sl = slice(s0, min(N, s0 + CHUNK))
+        x, n, o = points[sl], normals[sl], origins[sl]
+        for light in lights:
+            if isinstance(light, PointLight):
+                h, c = _point(light, x, n, o, rays, rng, samples)
+            elif isinstance(light, SunLight):
+                h, c = _sun(light, n, o, rays, rng, samples)
+            else:
+                continue
+            H[sl] += h
+            cast += c
+        for em in all_emitters:
+            h, c = _emitter(em, x, n, o, rays, rng, samples, eps)
+            H[sl] += h
+            cast += c
+    return H, cast
+
+
+def _point(light, x, n, o, rays, rng, samples):
+    L = light.position - o
+    d = np.sqrt(dot(L, L))
+    if light.radius <= 0:
+        u = L / np.maximum(d, 1e-300)[:, None]
+        cos = dot(n, u)
+        g = np.where(cos > 0, cos / np.maximum(d * d, 1e-300), 0.0) * light.spot_factor(-u)
+        live = g > 0
+        vis = np.zeros(len(o))
+        vis[live] = rays.unblocked(o[live], u[live], d[live] * (1 - 1e-6))
+        return (g * vis)[:, None] * (light.power / (4 * np.pi))[None], int(live.sum())
+    r = light.radius
+    radiance = light.power / (4 * np.pi ** 2 * r * r)
+    out = np.zeros((len(o), 3))
+    inside = d <= r
+    if inside.any():                 # inside the sphere: it fills the hemisphere
+        out[inside] = np.pi * radiance[None]
+    sel = np.flatnonzero(~inside)
+    if not sel.size:
+        return out, 0
+    axis = L[sel] / d[sel, None]
+    cos_max = np.sqrt(np.maximum(0.0, 1.0 - (r / d[sel]) ** 2))
+    D, omega = cone_directions(axis, cos_max, shifted_pattern(sel.size, samples, rng))
+    cos_n = dot(n[sel][:, None], D)
+    spot = light.spot_factor(-D.reshape(-1, 3)).reshape(cos_n.shape)
+    w = np.maximum(cos_n, 0.0) * spot
+    ct = dot(D, axis[:, None])                                    # law of cosines: distance to sphere
+    dd = d[sel][:, None]
+    t = dd * ct - np.sqrt(np.maximum(0.0, r * r - dd * dd + dd * dd * ct * ct))
+    live = w > 0
+    vis = np.zeros(w.shape)
+    oo = np.broadcast_to(o[sel][:, None], D.shape)
+    vis[live] = rays.unblocked(oo[live], D[live], t[live] * (1 - 1e-6))
+    out[sel] = ((w * vis).sum(axis=1) * omega / samples)[:, None] * radiance[None]
+    return out, int(live.sum())
+
+
+def _sun(light, n, o, rays, rng, samples):
+    to_sun = -light.direction
+    if light.angle <= 0:
+        cos = n @ to_sun
+        live = cos > 0
+        vis = np.zeros(len(o))
+        vis[live] = rays.unblocked(o[live], np.broadcast_to(to_sun, (int(live.sum()), 3)))
+        return (np.where(live, cos, 0.0) * vis)[:, None] * light.irradiance[None], int(live.sum())
+    h = 0.5 * light.angle
+    radiance = light.irradiance / (np.pi * np.sin(h) ** 2)
+    axis = np.broadcast_to(to_sun, (len(o), 3))
+    D, omega = cone_directions(np.ascontiguousarray(axis), np.full(len(o), np.cos(h)),
+                               shifted_pattern(len(o), samples, rng))
+    w = np.maximum(dot(n[:, None], D), 0.0)
+    live = w > 0
+    vis = np.zeros(w.shape)
+    oo = np.broadcast_to(o[:, None], D.shape)
+    vis[live] = rays.unblocked(oo[live], D[live])
+    return ((w * vis).sum(axis=1) * omega / samples)[:, None] * radiance[None], int(live.sum())
+
+
+def _emitter(em, x, n, o, rays, rng, samples, eps):
+    E0 = em.form_factors(x, n) @ em.exitance
+    out = np.zeros((len(x), 3))
+    sel = np.flatnonzero(E0.max(axis=1) > 0)
+    if not sel.size:
+        return out, 0
+    frac, cast = em.visible_fraction(x[sel], n[sel], o[sel], rays, rng, samples, eps)
+    out[sel] = E0[sel] * frac[:, None]
+    return out, cast
+
+
+#: Emitting surfaces whose connected region emits from less than this share of the scene's surface
+#: area count as lights.
+LIGHT_AREA = 0.05
+
+
+def bright_emitters(scene, elements, patches):
+    """Small emitters: emitting patches whose connected region (faces sharing vertices) emits from
+    less than LIGHT_AREA of the total surface area. Their light is computed exactly at the
+    receivers, like an area light's, instead of through form factors whose rays find a small
+    emitter only by chance; large emitters (a glowing wall, a furnace) stay in the form factors.
+    The choice depends on where light is emitted, not on how much, so results stay linear in the
+    emission (relighting adds up). One Emitter per region. Returns (emitters, is_light (P,) bool)."""
+    from .clusters import regions
+    E, A = patches.emission, patches.area
+    emits = E.max(axis=1) > 0
+    face_region = regions(scene)
+    region = face_region[patches.face]
+    emitting_area = np.bincount(region, weights=np.where(emits, A, 0.0), minlength=scene.n_faces)
+    is_light = emits & (emitting_area[region] < LIGHT_AREA * A.sum())
+    mp = patches.member_patch
+    sel = is_light[mp]
+    e, s, p = patches.members[sel, 0], patches.members[sel, 1], mp[sel]
+    emitters = []
+    for g in np.unique(face_region[elements.face[e]]):
+        k = face_region[elements.face[e]] == g
+        corners = elements.corners[e[k]].copy()
+        back = s[k] == 1
+        corners[back] = corners[back][:, ::-1]
+        normal = np.where(back[:, None], -elements.normal[e[k]], elements.normal[e[k]])
+        emitters.append(Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k]))
+    return emitters, is_light
+
+
+def exact_light_columns(F, area, emitters, points, normals, valid, rays, rng, samples=16, points_per_patch=16):
+    """In place: replace F's columns of small-emitter patches by exact form factors (point-to-polygon
+    kernel times visible fraction, averaged over up to `points_per_patch` of each receiver's valid
+    sample points (P,M,3)), and their rows by the reciprocal values A_i F_ij / A_j (area (P,): the
+    patches' visible areas). Rays find a small
+    emitter only by chance; with exact columns the solve's direct light from it is noise-free and
+    stays consistent with the rest of F (rows are balanced afterwards)."""
+    P, M = valid.shape
+    step = max(1, M // points_per_patch)
+    pts, nrm, ok = points[:, ::step], normals[:, ::step], valid[:, ::step]
+    row = np.broadcast_to(np.arange(P)[:, None], ok.shape)[ok]
+    x, n = pts[ok], nrm[ok]
+    count = np.maximum(np.bincount(row, minlength=P), 1)
+    A = area
+    cast = 0
+    for em in emitters:
+        cols = np.unique(em.patch)
+        Fk = em.form_factors(x, n)                                          # (N,k)
+        frac = np.zeros(len(x))
+        live = np.flatnonzero(Fk.sum(axis=1) > 0)
+        if live.size:
+            frac[live], c = em.visible_fraction(x[live], n[live], x[live] + rays.eps * n[live], rays, rng,
+                                                samples, rays.eps)
+            cast += c
+        per_patch = np.zeros((len(x), len(cols)))
+        np.add.at(per_patch.T, np.searchsorted(cols, em.patch), (Fk * frac[:, None]).T)
+        exact = np.stack([np.bincount(row, weights=per_patch[:, c], minlength=P) for c in range(len(cols))], 1)
+        exact /= count[:, None]
+        F[:, cols] = exact.astype(np.float32)
+        F[cols, :] = (exact * A[:, None] / A[cols][None]).T.astype(np.float32)
+    return cast

@@ -1,0 +1,109 @@
+"""Rays against the elements: which element side a ray reaches first.
+
+One triangle set holds every element once; the side a ray reaches follows from its direction (a ray
+travelling against the element's normal reaches the front, side 0). Reaching the back (side 1) of a
+one-sided face counts as *lost*: that side neither reflects nor emits.
+
+A one-sided face may be modelled back to back with a copy of itself (same corners, reversed): a
+sheet with two sides. The two copies are hit at the same distance, so a ray would reach either at
+random, often the back of the wrong one; a ray that reaches the back of such a face is given to the
+front of its twin instead.
+"""
+import numpy as np
+
+from .rays import make_tracer
+
+
+def dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+class ElementRays:
+    """Ray queries over `elements` of `scene`. eps: the scene's ray-origin offset (metres)."""
+
+    def __init__(self, scene, elements, backend="auto"):
+        tris, self.owner = elements.triangles()
+        self.tracer = make_tracer(tris, backend)
+        self.name = self.tracer.name
+        self.normal = elements.normal
+        self.two_sided = scene.two_sided[elements.face]
+        self.eps = scene.ray_epsilon
+        self.elements = elements
+        self.face_twin = twins(scene)
+
+    @property
+    def rays_cast(self):
+        return self.tracer.rays_cast
+
+    def first_hit(self, origins, directions):
+        """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
+        lost: the ray reached the back of a one-sided face."""
+        prim, t = self.tracer.intersect(origins, directions)
+        hit = prim >= 0
+        e = np.where(hit, self.owner[np.maximum(prim, 0)], -1)
+        side = (dot(directions, self.normal[np.maximum(e, 0)]) > 0).astype(np.int64)
+        lost = hit & (side == 1) & ~self.two_sided[np.maximum(e, 0)]
+        if lost.any():
+            k = np.flatnonzero(lost)
+            twin = self.face_twin[self.elements.face[e[k]]]
+            k, twin = k[twin >= 0], twin[twin >= 0]
+            if k.size:
+                e[k] = element_at(self.elements, origins[k] + t[k, None] * directions[k], twin)
+                side[k] = 0
+                lost[k] = False
+        return e, side, t, lost
+
+    def visible(self, origins, targets):
+        """(N,) 1.0 where the segment origin -> target is free, else 0.0 (both ends already lifted)."""
+        d = targets - origins
+        dist = np.sqrt(dot(d, d))
+        ok = dist > 0
+        out = np.zeros(len(origins))
+        if ok.any():
+            dd = d[ok] / dist[ok, None]
+            out[ok] = ~self.tracer.occluded(origins[ok], dd, dist[ok] * (1 - 1e-6))
+        return out
+
+    def unblocked(self, origins, directions, tfar=None):
+        """(N,) 1.0 where nothing is hit along the unit directions within tfar (default: infinity)."""
+        if tfar is None:
+            tfar = np.full(len(origins), np.inf)
+        if not len(origins):
+            return np.zeros(0)
+        return (~self.tracer.occluded(origins, directions, tfar)).astype(np.float64)
+
+
+def twins(scene):
+    """(F,) index of the face with the same corners and the opposite normal (a one-sided face's
+    back-to-back copy), or -1."""
+    tol = 1e-6 * scene.scale
+    out = np.full(scene.n_faces, -1, dtype=np.int64)
+    groups = {}
+    for f, idx in enumerate(scene.faces):       # a dict of corner sets: one pass, no pairwise test
+        key = tuple(sorted(map(tuple, np.round(scene.vertices[idx] / tol).astype(np.int64).tolist())))
+        groups.setdefault(key, []).append(f)
+    for faces in groups.values():
+        if len(faces) == 2 and not scene.two_sided[faces].any():
+            a, b = faces
+            if scene.face_normal[a] @ scene.face_normal[b] < -0.999:
+                out[a], out[b] = b, a
+    return out
+
+
+def element_at(elements, points, faces):
+    """The element of each face (N,) that contains each point (the nearest by centroid if none
+    does, e.g. on an edge)."""
+    lo, hi = elements.face_first[faces], elements.face_first[faces + 1]
+    rep = hi - lo
+    q = np.repeat(np.arange(len(points)), rep)
+    e = np.repeat(lo, rep) + np.arange(rep.sum()) - np.repeat(np.cumsum(rep) - rep, rep)
+    c = elements.corners[e]
+    x = points[q]
+    edge = np.roll(c, -1, axis=1) - c
+    s = np.einsum("nkj,nj->nk", np.cross(edge, x[:, None] - c), elements.normal[e])
+    scale = np.linalg.norm(edge, axis=2).max(axis=1)
+    inside = (s >= -1e-9 * scale[:, None] ** 2).all(axis=1)
+    d2 = ((elements.centroid[e] - x) ** 2).sum(axis=1) - np.where(inside, np.inf, 0.0)
+    order = np.lexsort((d2, q))
+    first = np.searchsorted(q[order], np.arange(len(points)))
+    return e[order[first]]
