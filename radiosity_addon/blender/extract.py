@@ -16,7 +16,6 @@ Two-sided mode passes every face twice (as is and reversed; the core keeps coinc
 faces apart) and emitters emit from both sides, as in Cycles.
 """
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import bpy
@@ -25,6 +24,7 @@ from mathutils import Vector
 
 from ..core import AreaLight, PointLight, Scene, Sky, SunLight
 from ..core.scene import PLANARITY_TOLERANCE
+from .compat import node_tree
 
 #: Cycles' colour of a surface without a material.
 DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
@@ -195,9 +195,7 @@ def material_properties(mat, notes):
     """(reflectance, exitance W/m^2) of a material; `notes` collects approximations made."""
     if mat is None:
         return np.array(DEFAULT_REFLECTANCE), np.zeros(3)
-    with warnings.catch_warnings():      # Material.use_nodes is deprecated in 5.0 but still honoured
-        warnings.simplefilter("ignore", DeprecationWarning)
-        tree = mat.node_tree if mat.use_nodes else None
+    tree = node_tree(mat)
     out = None
     if tree is not None:
         outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
@@ -274,8 +272,8 @@ def world_sky(world, notes):
     """Sky radiance W/(m^2 sr) from the world's Background node (None when black or absent)."""
     if world is None:
         return None
-    tree = world.node_tree
-    if tree is None:
+    tree = node_tree(world)
+    if tree is None:                     # Blender 4.2 with nodes off renders the world colour
         return Sky(np.array(world.color[:3]))
     outs = [n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.target in ("ALL", "CYCLES")]
     out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)

@@ -13,6 +13,8 @@ as the camera sees them (Geometry > Backfacing).
 import bpy
 import numpy as np
 
+from .compat import ensure_node_tree
+
 PREVIEW_MATERIAL = "Radiosity Preview"
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
@@ -252,9 +254,7 @@ def _view3d_spaces(context):
 def preview_material(name="Radiosity", two_sided=True):
     """Emission (strength 1) of the baked attribute: renders exactly the baked radiance B/pi."""
     mat = bpy.data.materials.get(PREVIEW_MATERIAL) or bpy.data.materials.new(PREVIEW_MATERIAL)
-    if mat.node_tree is None:          # Blender 4.2: node trees are opt-in (5.0 always has one)
-        mat.use_nodes = True
-    tree = mat.node_tree
+    tree = ensure_node_tree(mat)
     tree.nodes.clear()
     out = tree.nodes.new("ShaderNodeOutputMaterial")
     emit = tree.nodes.new("ShaderNodeEmission")

@@ -2,6 +2,7 @@
 settings with the add-on registered; scenes are built in the tests with bpy.ops / bpy.data."""
 import os
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -12,6 +13,17 @@ if ROOT not in sys.path:
 
 bpy = pytest.importorskip("bpy")
 import radiosity_addon  # noqa: E402
+from radiosity_addon.blender.compat import ensure_node_tree  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def no_deprecated_api():
+    """A DeprecationWarning raised in the add-on's Blender layer or in these tests fails the test: the
+    code must not use what the newest Blender deprecates (5.2: Material.use_nodes, World.use_nodes)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", category=DeprecationWarning,
+                                module=r"(radiosity_addon\.blender|conftest|test_)")
+        yield
 
 
 @pytest.fixture
@@ -26,8 +38,7 @@ def addon():
 def new_material(name):
     """A material with a node tree: Blender 5 always has one; 4.2 needs use_nodes switched on."""
     mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:
-        mat.use_nodes = True
+    ensure_node_tree(mat)
     return mat
 
 

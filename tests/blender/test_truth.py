@@ -7,6 +7,7 @@ import pytest
 
 from conftest import (attribute, corner_positions, diffuse_material, emission_material, face_mean, grid,
                       new_material, select_only)
+from radiosity_addon.blender.compat import ensure_node_tree
 
 
 def _sun(strength, rotation):
@@ -155,8 +156,7 @@ def test_two_sided_choice_is_per_island(addon):
     grid("Blocker", 1.2, 0, location=(0, 0, 0.2), material=diffuse_material("black", (0, 0, 0)))
     _sun(2.0, (0, 0, 0))
     world = bpy.data.worlds.new("World")
-    if world.node_tree is None:            # Blender 4.2: node trees are opt-in
-        world.use_nodes = True
+    ensure_node_tree(world)                # Blender 4.2: node trees are opt-in
     world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.1, 0.1, 1)
     bpy.context.scene.world = world
     addon.patch_size = 0.25
