@@ -34,7 +34,11 @@ def parse_args(argv):
                        help="light both sides of every face, as Cycles does (default)")
     sided.add_argument("--one-sided", dest="two_sided", action="store_false", help="only the normal side")
     ap.add_argument("--attribute", metavar="NAME", help='colour attribute name (default "Radiosity")')
-    ap.add_argument("--no-preview", action="store_true", help="do not set the preview material override")
+    ap.add_argument("--no-preview", action="store_true",
+                    help="leave the viewport shading alone (by default the saved file's solid viewports show the attribute)")
+    ap.add_argument("--render-preview", action="store_true",
+                    help="renders of the saved file show the baked light: the view layer's material override "
+                         "(Render with Baked Light; Clear Preview in the add-on's panel undoes it)")
     ap.add_argument("--output-blend", metavar="PATH", help="where to save (default: over the input file)")
     return ap.parse_args(argv)
 
@@ -85,7 +89,7 @@ def main(argv=None):
             except (TypeError, ValueError) as exc:
                 return fail(f"--{option.replace('_', '-')}: {exc}", 2)
     if args.no_preview:
-        rs.preview_material = False
+        rs.show_in_viewport = False
     view_layer = bpy.context.view_layer
     if args.objects:
         missing = [n for n in args.objects if n not in bpy.data.objects]
@@ -102,6 +106,8 @@ def main(argv=None):
     view_layer.objects.active = targets[0] if targets else None
     if bpy.ops.radiosity.bake() != {"FINISHED"}:
         return fail(rs.last_error or "the bake did not finish")
+    if args.render_preview:
+        bpy.ops.radiosity.render_preview()
     out = os.path.abspath(args.output_blend or bpy.data.filepath)
     try:
         bpy.ops.wm.save_as_mainfile(filepath=out)

@@ -148,7 +148,6 @@ def main(argv=None):
     rs.patch_size = args.patch_size * 1.01      # one patch per grid face
     rs.tolerance = 1e-5
     rs.two_sided = False                        # the box's faces all face the inside: 4x cheaper
-    rs.preview_material = True
     for obj in objects.values():
         obj.select_set(True)
     t = time.perf_counter()
@@ -164,6 +163,7 @@ def main(argv=None):
         print(f"  {name:<8} {got[0]:.3f} {got[1]:.3f} {got[2]:.3f} | {ref[0]:.3f} {ref[1]:.3f} {ref[2]:.3f}"
               f"  ({diff[0]:+.1f}% {diff[1]:+.1f}% {diff[2]:+.1f}%)")
 
+    bpy.ops.radiosity.render_preview()           # renders show the baked light (view-layer override)
     scene = bpy.context.scene
     cam_data = bpy.data.cameras.new("Camera")
     cam_data.angle = np.radians(39.3)

@@ -9,7 +9,7 @@ import numpy as np
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
 from ..core.transport import check_memory
 from .extract import ExtractError, extract
-from .write import show_preview, write_result
+from .write import render_colour_name, set_render_colour, show_preview, write_result
 
 
 class BakeError(Exception):
@@ -21,7 +21,9 @@ class Job:
         self.extracted = extracted
         self.attribute_name = settings.attribute_name or "Radiosity"
         self.smooth_angle = settings.smooth_angle
-        self.preview = settings.preview_material
+        self.show_in_viewport = settings.show_in_viewport
+        # what Color Attribute nodes without a name render, kept as it was (write_result changes it)
+        self.render_colour = [(part, render_colour_name(part.obj.data)) for part in extracted.targets]
         if settings.patch_size > 0:
             patch_size = settings.patch_size
         else:   # automatic: `auto_patches` per side over the one-sided area of all visible meshes
@@ -79,9 +81,11 @@ class Job:
             if changed:
                 raise BakeError(f"'{part.obj.name}' changed during the bake; nothing was written")
         written = write_result(r, ex, self.attribute_name, self.smooth_angle)
+        for part, name in self.render_colour:
+            set_render_colour(part.obj.data, name)
         self.detail_report = _detail_report(r, ex)
-        if self.preview:
-            show_preview(context, self.attribute_name, ex.two_sided)
+        if self.show_in_viewport:
+            show_preview(context)
         s = r.stats
         shared = len(ex.targets) - len(written)
         summary = (f"Baked {len(written)} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
@@ -95,6 +99,8 @@ class Job:
         rs["_last_residual"] = float(s["residual"])
         rs["_last_converged"] = bool(s["converged"])
         rs["_last_summary"] = summary
+        rs["_last_attribute"] = self.attribute_name       # what Render with Baked Light shows
+        rs["_last_two_sided"] = bool(ex.two_sided)
         return summary
 
 

@@ -3,7 +3,10 @@ transport). In background mode, or when called without a window, it runs synchro
 progress; interactively it runs the NumPy bake in a worker thread and stays modal: the status bar
 shows progress and Esc cancels, leaving the scene untouched (nothing is written until the end). With
 the southwell (shooting) solver the viewport shows the radiosity converging in a temporary
-attribute, removed again when the bake ends or is cancelled."""
+attribute, removed again when the bake ends or is cancelled.
+
+bpy.ops.radiosity.render_preview(): the opt-in to render with the baked light (a view-layer material
+override); bpy.ops.radiosity.clear_preview() undoes it and the viewport preview (see write.py)."""
 import time
 import traceback
 
@@ -11,7 +14,7 @@ import bpy
 
 from ..core import Cancelled
 from .job import BakeError, Worker, prepare
-from .write import ProgressPreview, clear_preview
+from .write import ProgressPreview, clear_preview, render_preview
 
 
 #: events that reach the viewport during an interactive bake (everything else is held back)
@@ -132,17 +135,40 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         context.workspace.status_text_set(None)
 
 
+class RADIOSITY_OT_render_preview(bpy.types.Operator):
+    """Opt-in: renders show the baked light through the view layer's material override"""
+    bl_idname = "radiosity.render_preview"
+    bl_label = "Render with Baked Light"
+    bl_description = ("Renders and Cycles bakes of this view layer show the baked light instead of your "
+                      "materials: sets the view layer's Material Override to an Emission of the attribute "
+                      "(for every object). Clear Preview undoes it")
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        rs = context.scene.radiosity
+        name = rs.get("_last_attribute") or rs.attribute_name or "Radiosity"
+        two_sided = bool(rs.get("_last_two_sided", rs.two_sided))
+        if not any(o.type == "MESH" and name in o.data.color_attributes for o in context.view_layer.objects):
+            self.report({"WARNING"}, f"No mesh in this view layer has the colour attribute '{name}': bake first")
+            return {"CANCELLED"}
+        render_preview(context, name, two_sided)
+        self.report({"INFO"}, f"Renders show the baked light ('{name}') through the view layer's material "
+                              "override; Clear Preview restores your materials")
+        return {"FINISHED"}
+
+
 class RADIOSITY_OT_clear_preview(bpy.types.Operator):
-    """Remove the radiosity preview (material override and vertex-colour shading)"""
+    """Undo the previews: viewports get their shading back, the view layer its previous material override"""
     bl_idname = "radiosity.clear_preview"
     bl_label = "Clear Preview"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        clear_preview(context)
+        if not clear_preview(context):
+            self.report({"INFO"}, "No radiosity preview to clear")
         return {"FINISHED"}
 
 
-CLASSES = (RADIOSITY_OT_bake, RADIOSITY_OT_clear_preview)
+CLASSES = (RADIOSITY_OT_bake, RADIOSITY_OT_render_preview, RADIOSITY_OT_clear_preview)
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

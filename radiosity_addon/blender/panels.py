@@ -1,6 +1,8 @@
 """3D viewport sidebar (N panel) tab "Radiosity": settings, presets, Bake button, last bake stats."""
 import bpy
 
+from .write import render_preview_on
+
 
 class RADIOSITY_PT_bake(bpy.types.Panel):
     bl_label = "Radiosity"
@@ -29,11 +31,16 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
         col.prop(rs, "smooth_angle")
         col.prop(rs, "output")
         col.prop(rs, "attribute_name")
-        col.prop(rs, "preview_material")
+        col.prop(rs, "show_in_viewport")
         row = layout.row(align=True)
         row.scale_y = 1.5
         row.operator("radiosity.bake", icon="LIGHT_SUN")
-        layout.operator("radiosity.clear_preview", icon="X")
+        row = layout.row(align=True)
+        row.operator("radiosity.render_preview", icon="SHADING_RENDERED")
+        row.operator("radiosity.clear_preview", icon="X")
+        if render_preview_on(context):
+            layout.label(text="Renders show the baked light, not your materials (View Layer override)",
+                         icon="INFO")
 
 
 class RADIOSITY_PT_stats(bpy.types.Panel):

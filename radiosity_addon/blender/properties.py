@@ -79,10 +79,14 @@ class RadiositySettings(bpy.types.PropertyGroup):
         default="COLOR_ATTRIBUTE")
     attribute_name: StringProperty(name="Attribute", default="Radiosity",
                                    description="Name of the colour attribute written on each baked mesh")
+    show_in_viewport: BoolProperty(
+        name="Show in Viewport", default=True,
+        description="After baking, solid viewports show the attribute (flat, unlit). Renders and bakes are "
+                    "not changed; Clear Preview restores the shading")
+    # its former name (it then also set a render override), kept so that scripts keep working
     preview_material: BoolProperty(
-        name="Preview", default=True,
-        description="After baking, show the result: view-layer material override with an Emission shader "
-                    "reading the attribute (renders exactly the baked radiance) and vertex-colour solid shading")
+        name="Show in Viewport", description="Old name of show_in_viewport",
+        get=lambda self: self.show_in_viewport, set=lambda self, value: setattr(self, "show_in_viewport", value))
 
     # last bake, read-only (no setter); job.py writes the underlying ID properties
     last_patches: IntProperty(name="Patches", get=_stat("_last_patches", 0))

@@ -120,15 +120,15 @@ def face_mean(obj, corner_values):
     return (per_face * area[:, None]).sum(axis=0) / area.sum()
 
 
-def cycles_bake(obj, samples=64, name="CyclesRef"):
-    """Cycles COMBINED bake (= exitant radiance B/pi) of `obj` into a corner colour attribute; returns
-    its (L,4) values. Bounces unlimited (128) and clamping off, as references.md asks."""
+def cycles_bake(obj, samples=64, name="CyclesRef", type="COMBINED"):
+    """Cycles bake of `obj` (COMBINED = exitant radiance B/pi) into a corner colour attribute; returns its
+    (L,4) values. Bounces unlimited (128), clamping off, as references.md asks; seed 0 (repeatable)."""
     scene = bpy.context.scene
-    bpy.context.view_layer.material_override = None      # the add-on's preview would be baked instead
     scene.render.engine = "CYCLES"
     c = scene.cycles
     c.device = "CPU"
     c.samples = samples
+    c.seed = 0
     c.use_denoising = False
     c.max_bounces = c.diffuse_bounces = 128
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
@@ -137,5 +137,5 @@ def cycles_bake(obj, samples=64, name="CyclesRef"):
         obj.data.color_attributes.new(name, "FLOAT_COLOR", "CORNER")
     obj.data.color_attributes.active_color_name = name
     select_only(obj)
-    bpy.ops.object.bake(type="COMBINED", target="VERTEX_COLORS")
+    bpy.ops.object.bake(type=type, target="VERTEX_COLORS")
     return attribute(obj, name)

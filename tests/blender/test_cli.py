@@ -37,6 +37,15 @@ def test_cli_bakes_and_saves(blend, tmp_path):
     bpy.ops.wm.open_mainfile(filepath=out)
     np.testing.assert_allclose(attribute(bpy.data.objects["Plane"])[:, :3], 0.5 * 2 / math.pi, rtol=1e-6)
     assert "Radiosity_front" not in bpy.data.objects["Plane"].data.color_attributes      # one-sided
+    assert bpy.context.view_layer.material_override is None                   # renders unchanged
+
+
+def test_cli_render_preview(blend, tmp_path):
+    out = str(tmp_path / "out.blend")
+    r = _run(blend, "--patch-size", "0.5", "--render-preview", "--output-blend", out)
+    assert r.returncode == 0, r.stderr
+    bpy.ops.wm.open_mainfile(filepath=out)
+    assert bpy.context.view_layer.material_override.name == "Radiosity Preview"
 
 
 def test_cli_help():

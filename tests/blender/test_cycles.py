@@ -142,13 +142,14 @@ def test_world_background_matches_cycles(addon):
     np.testing.assert_allclose(ours, ref, rtol=0.03)
 
 
-def test_preview_material_renders_the_baked_radiance(addon, tmp_path):
-    """With the preview override a Cycles render shows the attribute: B/pi = rho S / pi, front and back."""
+def test_render_with_baked_light_renders_the_baked_radiance(addon, tmp_path):
+    """With Render with Baked Light a Cycles render shows the attribute: B/pi = rho S / pi, front and back."""
     plane = grid("Plane", 2.0, 1, material=diffuse_material("grey", (0.5, 0.5, 0.5)))
     bpy.ops.object.light_add(type="SUN", rotation=(np.pi, 0, 0))      # lights the back (-Z) side
     bpy.context.object.data.energy = 2.0
     select_only(plane)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    assert bpy.ops.radiosity.render_preview() == {"FINISHED"}
     scene = bpy.context.scene
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     cam.data.type = "ORTHO"
