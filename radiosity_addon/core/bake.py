@@ -274,6 +274,7 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
                             rays, np.random.default_rng([seed, 3]))
         transport = _finish_clustered(F, layout, info)
         ctx["samples"], ctx["escaped"] = info["samples"], info["escaped"]
+        ctx["hidden"] = {"valid": info["valid"], "contact": info["contact"], "pocket": info["pocket"]}
     else:
         transport, ctx["escaped"] = _pairwise(method, scene, elements, rays, eps, seed, opts, prog)
     timings["form_factors"] = time.perf_counter() - t
@@ -373,6 +374,12 @@ def _light_and_solve(scene, elements, layout, patches, transport, ctx, prog, sta
     if ctx["max_iterations"]:
         kwargs["maxiter"] = ctx["max_iterations"]
     B, info = solve(ctx["solver"], transport.F, rho, e, transport.area, **kwargs)
+    hidden = ctx.get("hidden")
+    if hidden is not None:
+        # patches with nothing open to the scene: those touching another face read their pocket's
+        # exact value (contacts.pocket_irradiance), the rest (inside objects) only their emission
+        pocket = (hidden["valid"] == 0) & (hidden["contact"] > 0)
+        B[pocket] = emission[pocket] + rho[pocket] * hidden["pocket"][pocket]
     timings["solve"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t_start
     stats.update(solver=ctx["solver"], iterations=info.iterations, residual=info.residual,

@@ -29,7 +29,7 @@ def patch_direct(lights, emitters, points, normals, weights, rays, rng, samples,
     if live.any() and (emitters or any(not isinstance(l, Sky) for l in lights)):
         x = points[live]
         n = normals[live]
-        h, cast = light_irradiance(x, n, x + rays.eps * n, lights, emitters, rays, rng, samples)
+        h, _, cast = light_irradiance(x, n, x + rays.eps * n, lights, emitters, rays, rng, samples)
         row = np.broadcast_to(np.arange(P)[:, None], (P, S))[live]
         w = weights[live]
         H = np.stack([np.bincount(row, weights=h[:, c] * w, minlength=P) for c in range(3)], axis=1)

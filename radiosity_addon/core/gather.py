@@ -12,7 +12,8 @@ the side n points to):
 4. near elements exactly: an element is *near* x when its centroid lies within NEAR_FACTOR of its
    diameters. Such an element subtends about 1/(2 pi NEAR_FACTOR^2) = 1/57 of the hemisphere or
    more, which 256 rays would see only about 4 times, an estimate that errs by about half its
-   value; instead the element contributes its exact point-to-polygon form factor times its visible
+   value (spatial.SphereIndex finds them all, whether rays hit them or not); instead the element
+   contributes its exact point-to-polygon form factor times its visible
    fraction (NEAR_SAMPLES shadow rays, ratio estimator) times its radiosity. The rays that hit
    neither a near element nor a small emitter estimate the rest: their mean value times the share
    of the hemisphere that 2. and 4. leave. This removes the noise of crevices, corners and contacts, where nearby surfaces
@@ -31,14 +32,19 @@ from .clusters import side_normals
 from .contacts import pocket_irradiance
 from .formfactors.clustered import BURIED
 from .formfactors.kernel import point_to_polygon
-from .lighting import light_irradiance, shifted_pattern
+from .lighting import LUMINANCE, light_irradiance, shifted_pattern
 from .lights import Sky
 from .sampling import cosine_directions, quad_points, to_world
+from .spatial import SphereIndex
 from .tracing import dot
 
 NEAR_FACTOR = 3.0
 NEAR_SAMPLES = 8
-BLOCK = 1024          # points per batch
+BLOCK = 1024          # points per batch at the first pass
+#: Adaptive gather: points whose ray part's standard error exceeds this share of their irradiance
+#: are gathered again with 4x the rays, up to MAX_RAYS.
+TARGET_ERROR = 0.005
+MAX_RAYS = 4096
 
 
 class Gather:
@@ -46,7 +52,7 @@ class Gather:
     emitters: lighting.Emitter groups of small emitting element sides (their `sides` set)."""
 
     def __init__(self, scene, elements, rays, contacts, side_radiosity, lights, emitters,
-                 gather_rays=256, light_samples=64):
+                 gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS):
         self.scene, self.elements, self.rays, self.contacts = scene, elements, rays, contacts
         self.side_radiosity = side_radiosity
         self.lights = [l for l in lights if not isinstance(l, Sky)]
@@ -57,14 +63,22 @@ class Gather:
         for em in emitters:
             self.emitting_side[em.sides[:, 0], em.sides[:, 1]] = True
         self.gather_rays, self.light_samples = int(gather_rays), int(light_samples)
+        self.target_error, self.max_rays = float(target_error), int(max_rays)
         c = elements.corners
         self.diameter = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
         self.side_normal = side_normals(elements)
+        self.near_index = SphereIndex(elements.centroid, NEAR_FACTOR * self.diameter)
+        self.has_back = scene.two_sided[elements.face]
         self.rays_cast = 0
 
     def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None):
         """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
-        index of each point (-1 or None: a free point), which enables contact and side handling."""
+        index of each point (-1 or None: a free point), which enables contact and side handling.
+
+        Adaptive: every point first gets `gather_rays` rays and `light_samples` samples per soft
+        light; where the standard error of the sampled parts (estimated from their sample
+        variances) exceeds `target_error` of the point's irradiance, the point is gathered again
+        with 4 times as many of both, up to `max_rays`."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
@@ -72,27 +86,39 @@ class Gather:
         f = np.full(N, -1, dtype=np.int64) if faces is None else np.asarray(faces, dtype=np.int64)
         H = np.zeros((N, 3))
         valid = np.ones(N, dtype=bool)
-        blocks = [(b, s, min(N, s + BLOCK)) for b, s in enumerate(range(0, N, BLOCK))]
+        error = np.zeros(N)
+        todo, K, level = np.arange(N), self.gather_rays, 0
         counts = []
+        workers = workers or min(2, os.cpu_count() or 1)
+        while todo.size:
+            block = max(16, BLOCK * self.gather_rays // K)
+            blocks = [(b, todo[s:s + block]) for b, s in enumerate(range(0, todo.size, block))]
 
-        def run(job):
-            b, s0, s1 = job
-            rng = np.random.default_rng([seed, 17, b])
-            H[s0:s1], valid[s0:s1], c = self._block(x[s0:s1], n[s0:s1], f[s0:s1], rng)
-            counts.append(c)
-            return s1 - s0
+            def run(job, K=K, level=level):
+                b, idx = job
+                rng = np.random.default_rng([seed, 17, level, b])
+                H[idx], valid[idx], error[idx], c = self._block(x[idx], n[idx], f[idx], rng, K)
+                counts.append(c)
+                return idx.size
 
-        done = 0
-        with ThreadPoolExecutor(max_workers=workers or min(2, os.cpu_count() or 1)) as pool:
-            for k in pool.map(run, blocks):
-                done += k
-                if progress is not None:
-                    progress(done / max(N, 1), "final gather")
+            done = 0
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                for k in pool.map(run, blocks):
+                    done += k
+                    if progress is not None:
+                        progress(done / max(todo.size, 1), "final gather" + (f" (refining {todo.size} points)"
+                                                                            if level else ""))
+            K, level = 4 * K, level + 1
+            if K > self.max_rays:
+                break
+            todo = todo[error[todo] > self.target_error]
         self.rays_cast += int(sum(counts))
         return H, valid
 
     # ------------------------------------------------------------------ one batch
-    def _block(self, x, n, f, rng):
+    def _block(self, x, n, f, rng, K):
+        """Gather at points (m,3) with K rays each: (H (m,3), valid (m,), relative standard error
+        (m,) of the ray part, rays cast)."""
         sc, el = self.scene, self.elements
         m = len(x)
         on_face = f >= 0
@@ -107,12 +133,12 @@ class Gather:
             H[t] = pocket_irradiance(sc, f[t], side[t], pf[t], ps[t])
         free = np.flatnonzero(~touching)
         valid = np.ones(m, dtype=bool)
+        error = np.zeros(m)
         cast = 0
         if not free.size:
-            return H, valid, cast
+            return H, valid, error, cast
         xf, nf = x[free], n[free]
         o = xf + self.rays.eps * lift[free]
-        K = self.gather_rays
         d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
         K = d.shape[1]
         he, hs, _, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3))
@@ -122,44 +148,66 @@ class Gather:
         hit = (he >= 0) & ~hl
         emitter = hit & self.emitting_side[e, hs]
         hit &= ~emitter
-        near = hit & (np.linalg.norm(el.centroid[e] - xf[q], axis=1) < NEAR_FACTOR * self.diameter[e])
+        E2 = 2 * len(el)
+        code = self._near_sides(xf)                                   # sorted (point, element, side) codes
+        ray_code = q * E2 + e * 2 + hs
+        pos = np.minimum(np.searchsorted(code, ray_code), max(len(code) - 1, 0))
+        near = hit & (code[pos] == ray_code) if len(code) else np.zeros(len(q), dtype=bool)
         far = hit & ~near
-        Hf = np.zeros((free.size, 3))
-        for c in range(3):
-            Hf[:, c] = np.bincount(q[far], weights=self.side_radiosity[he[far], hs[far], c], minlength=free.size)
+        value = np.zeros((len(q), 3))                         # what each ray of the far part brings
+        value[far] = self.side_radiosity[he[far], hs[far]]
         if self.sky is not None:
-            Hf += np.bincount(q[he < 0], minlength=free.size)[:, None] * (np.pi * self.sky)[None]
+            value[he < 0] = np.pi * self.sky
+        counted = ~(near | emitter)
+        lum = value @ LUMINANCE
+        n_far = np.bincount(q[counted], minlength=free.size)
+        s1 = np.bincount(q[counted], weights=lum[counted], minlength=free.size)
+        s2 = np.bincount(q[counted], weights=lum[counted] ** 2, minlength=free.size)
+        Hf = np.stack([np.bincount(q[counted], weights=value[counted, c], minlength=free.size) for c in range(3)], 1)
+        Hf /= np.maximum(n_far, 1)[:, None]
         valid[free] = np.bincount(q[hl], minlength=free.size) <= BURIED * K
         # near elements: exact form factor x visible fraction x radiosity. The other rays estimate
         # the rest of the hemisphere: their mean times the share the near elements leave (a ratio
         # estimator, so a closed scene of uniform radiosity reads it exactly at every point)
-        n_far = K - np.bincount(q[near | emitter], minlength=free.size)
-        Hf /= np.maximum(n_far, 1)[:, None]
-        E2 = 2 * len(el)
-        code = np.unique(q[near] * E2 + he[near] * 2 + hs[near])
         key = np.stack([code // E2, (code % E2) // 2, code % 2], axis=1)
         near_share = np.zeros(free.size)
+        var_l = np.zeros(free.size)                       # variance of the sampled lights' luminance
+        L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
+        Hn = np.zeros((free.size, 3))
         if len(key):
             Hn, near_share, c = self._near(xf, nf, o, key, rng)
             cast += c
-        He = np.zeros((free.size, 3))
         for em in self.emitters:
             Fk = em.form_factors(xf, nf)
             live = np.flatnonzero(Fk.sum(axis=1) > 0)
             if live.size:
-                frac, c = em.visible_fraction(xf[live], nf[live], o[live], self.rays, rng, self.light_samples,
-                                              self.rays.eps)
+                frac, fvar, c = em.visible_fraction(xf[live], nf[live], o[live], self.rays, rng, L,
+                                                    self.rays.eps)
                 cast += c
-                He[live] += (Fk[live] @ self.side_radiosity[em.sides[:, 0], em.sides[:, 1]]) * frac[:, None]
+                h0 = Fk[live] @ self.side_radiosity[em.sides[:, 0], em.sides[:, 1]]
+                Hn[live] += h0 * frac[:, None]
+                var_l[live] += fvar * (h0 @ LUMINANCE) ** 2
                 near_share[live] += Fk[live].sum(axis=1) * frac
-        Hf *= np.maximum(0.0, 1.0 - near_share)[:, None]
-        Hf += He
-        if len(key):
-            Hf += Hn
-        lights, c = light_irradiance(xf, nf, o, self.lights, [], self.rays, rng, self.light_samples)
+        rest = np.maximum(0.0, 1.0 - near_share)
+        lights, v, c = light_irradiance(xf, nf, o, self.lights, [], self.rays, rng, L)
+        var_l += v
         cast += c
-        H[free] = Hf + lights
-        return H, valid, cast
+        H[free] = rest[:, None] * Hf + Hn + lights
+        mean = s1 / np.maximum(n_far, 1)
+        var = rest ** 2 * np.maximum(s2 / np.maximum(n_far, 1) - mean * mean, 0.0) / np.maximum(n_far, 1)
+        total = H[free] @ LUMINANCE
+        error[free] = np.where(total > 0, np.sqrt(var + var_l) / np.maximum(total, 1e-300), 0.0)
+        return H, valid, error, cast
+
+    def _near_sides(self, x):
+        """Sorted codes point * 2E + element * 2 + side of the element sides near each point (the
+        element's centroid within NEAR_FACTOR diameters) that face it and are not small emitters."""
+        el = self.elements
+        q, e = self.near_index.within(x)
+        front = dot(x[q] - el.centroid[e], el.normal[e]) > 0
+        s = np.where(front, 0, 1)
+        ok = (front | self.has_back[e]) & ~self.emitting_side[e, s]
+        return np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
 
     def _near(self, x, n, o, key, rng):
         el = self.elements

@@ -31,6 +31,8 @@ from .tracing import dot
 _PLASTIC = 1.32471795724474602596
 _R2 = np.array([1 / _PLASTIC, 1 / _PLASTIC ** 2])
 CHUNK = 4096      # receivers per vectorised batch
+#: Rec. 709 luminance weights: the error estimates of sampled light are measured on luminance.
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 def r2_pattern(n):
@@ -43,12 +45,28 @@ def shifted_pattern(n_points, n, rng):
     return (r2_pattern(n)[None] + rng.random((n_points, 1, 2))) % 1.0
 
 
+def concentric_disc(u):
+    """Shirley & Chiu's area-preserving map of uniforms u (...,2) to the unit disc: (radius,
+    angle). Unlike a polar map it keeps strata compact, so a straight edge across the disc (a
+    shadow boundary) cuts as few strata as possible."""
+    a, b = 2 * u[..., 0] - 1, 2 * u[..., 1] - 1
+    first = np.abs(a) > np.abs(b)
+    safe_a = np.where(a == 0, 1.0, a)
+    safe_b = np.where(b == 0, 1.0, b)
+    r = np.where(first, a, b)
+    phi = np.where(first, (np.pi / 4) * (b / safe_a), np.pi / 2 - (np.pi / 4) * (a / safe_b))
+    phi = np.where((a == 0) & (b == 0), 0.0, phi)
+    return np.abs(r), np.where(r < 0, phi + np.pi, phi)
+
+
 def cone_directions(axis, cos_max, u):
     """Directions (N,S,3) uniform in solid angle inside cones about unit `axis` (N,3) with
-    cos(half angle) cos_max (N,); u (N,S,2) uniforms. Returns (directions, solid angle (N,))."""
-    c = 1.0 - u[..., 0] * (1.0 - cos_max[:, None])
+    cos(half angle) cos_max (N,); u (N,S,2) uniforms, mapped through the concentric disc (the
+    disc's area maps to solid angle: 1 - cos = rho^2 (1 - cos_max)).
+    Returns (directions, solid angle (N,))."""
+    rho, phi = concentric_disc(u)
+    c = 1.0 - rho * rho * (1.0 - cos_max[:, None])
     s = np.sqrt(np.maximum(0.0, 1.0 - c * c))
-    phi = 2 * np.pi * u[..., 1]
     t, b = tangent_frames(axis)
     d = (s * np.cos(phi))[..., None] * t[:, None] + (s * np.sin(phi))[..., None] * b[:, None] + c[..., None] * axis[:, None]
     return d, 2 * np.pi * (1.0 - cos_max)
@@ -112,7 +130,7 @@ class Emitter:
     def visible_fraction(self, x, n, o, rays, rng, samples, eps):
         """(N,) visible fraction of the emitter from points x (origins o, lifted), by shadow rays to
         `samples` stratified points weighted by the point-to-point kernel (ratio estimator).
-        Returns (fraction, rays cast)."""
+        Returns (fraction, its estimated variance (N,), rays cast)."""
         y, ny = self.sample(shifted_pattern(len(x), samples, rng))      # (N,S,3)
         v = y - x[:, None]
         r2 = dot(v, v)
@@ -122,15 +140,19 @@ class Emitter:
         oo = np.broadcast_to(o[:, None], y.shape)
         vis[live] = rays.visible(oo[live], (y + eps * ny)[live])
         ws = w.sum(axis=1)
-        return np.where(ws > 0, (w * vis).sum(axis=1) / np.where(ws > 0, ws, 1.0), 0.0), int(live.sum())
+        safe = np.where(ws > 0, ws, 1.0)
+        frac = np.where(ws > 0, (w * vis).sum(axis=1) / safe, 0.0)
+        var = (w * w * (vis - frac[:, None]) ** 2).sum(axis=1) / (safe * safe)
+        return frac, var, int(live.sum())
 
 
 def light_irradiance(points, normals, origins, lights, emitters, rays, rng, samples=64, eps=None):
     """Irradiance (N,3) W/m^2 from `lights` (PointLight, SunLight, AreaLight; others are ignored) and
     `emitters` (Emitter) at points with unit normals; shadows by `rays` (tracing.ElementRays).
-    Returns (irradiance, shadow rays cast)."""
+    Returns (irradiance, estimated variance (N,) of its luminance from the sampling, shadow rays)."""
     N = len(points)
     H = np.zeros((N, 3))
+    V = np.zeros(N)
     cast = 0
     eps = rays.eps if eps is None else eps
     all_emitters = list(emitters) + [Emitter.from_area_light(l) for l in lights if isinstance(l, AreaLight)]
@@ -139,22 +161,34 @@ def light_irradiance(points, normals, origins, lights, emitters, rays, rng, samp
         x, n, o = points[sl], normals[sl], origins[sl]
         for light in lights:
             if isinstance(light, PointLight):
-                h, c = _point(light, x, n, o, rays, rng, samples)
+                h, v, c = _point(light, x, n, o, rays, rng, samples)
             elif isinstance(light, SunLight):
-                h, c = _sun(light, n, o, rays, rng, samples)
+                h, v, c = _sun(light, n, o, rays, rng, samples)
             else:
                 continue
             H[sl] += h
+            V[sl] += v
             cast += c
         for em in all_emitters:
-            h, c = _emitter(em, x, n, o, rays, rng, samples, eps)
+            h, v, c = _emitter(em, x, n, o, rays, rng, samples, eps)
             H[sl] += h
+            V[sl] += v
             cast += c
-    return H, cast
+    return H, V, cast
+
+
+def _cone_estimate(w, vis, omega, radiance, samples):
+    """Irradiance (N,3) of a cone of uniform `radiance` from per-sample weights w (cosines, masks)
+    and visibilities, and the variance of its luminance."""
+    y = w * vis
+    m = y.mean(axis=1)
+    var = np.maximum((y * y).mean(axis=1) - m * m, 0.0) / samples
+    L = float(radiance @ LUMINANCE)
+    return (m * omega)[:, None] * radiance[None], var * (omega * L) ** 2
 
 
 def _point(light, x, n, o, rays, rng, samples):
-    L = light.position - o
+    L = light.position - x               # geometry at the point; shadow rays from the lifted origin
     d = np.sqrt(dot(L, L))
     if light.radius <= 0:
         u = L / np.maximum(d, 1e-300)[:, None]
@@ -163,16 +197,17 @@ def _point(light, x, n, o, rays, rng, samples):
         live = g > 0
         vis = np.zeros(len(o))
         vis[live] = rays.unblocked(o[live], u[live], d[live] * (1 - 1e-6))
-        return (g * vis)[:, None] * (light.power / (4 * np.pi))[None], int(live.sum())
+        return (g * vis)[:, None] * (light.power / (4 * np.pi))[None], np.zeros(len(o)), int(live.sum())
     r = light.radius
     radiance = light.power / (4 * np.pi ** 2 * r * r)
     out = np.zeros((len(o), 3))
+    var = np.zeros(len(o))
     inside = d <= r
     if inside.any():                 # inside the sphere: it fills the hemisphere
         out[inside] = np.pi * radiance[None]
     sel = np.flatnonzero(~inside)
     if not sel.size:
-        return out, 0
+        return out, var, 0
     axis = L[sel] / d[sel, None]
     cos_max = np.sqrt(np.maximum(0.0, 1.0 - (r / d[sel]) ** 2))
     D, omega = cone_directions(axis, cos_max, shifted_pattern(sel.size, samples, rng))
@@ -186,8 +221,8 @@ def _point(light, x, n, o, rays, rng, samples):
     vis = np.zeros(w.shape)
     oo = np.broadcast_to(o[sel][:, None], D.shape)
     vis[live] = rays.unblocked(oo[live], D[live], t[live] * (1 - 1e-6))
-    out[sel] = ((w * vis).sum(axis=1) * omega / samples)[:, None] * radiance[None]
-    return out, int(live.sum())
+    out[sel], var[sel] = _cone_estimate(w, vis, omega, radiance, samples)
+    return out, var, int(live.sum())
 
 
 def _sun(light, n, o, rays, rng, samples):
@@ -197,7 +232,7 @@ def _sun(light, n, o, rays, rng, samples):
         live = cos > 0
         vis = np.zeros(len(o))
         vis[live] = rays.unblocked(o[live], np.broadcast_to(to_sun, (int(live.sum()), 3)))
-        return (np.where(live, cos, 0.0) * vis)[:, None] * light.irradiance[None], int(live.sum())
+        return (np.where(live, cos, 0.0) * vis)[:, None] * light.irradiance[None], np.zeros(len(o)), int(live.sum())
     h = 0.5 * light.angle
     radiance = light.irradiance / (np.pi * np.sin(h) ** 2)
     axis = np.broadcast_to(to_sun, (len(o), 3))
@@ -208,18 +243,21 @@ def _sun(light, n, o, rays, rng, samples):
     vis = np.zeros(w.shape)
     oo = np.broadcast_to(o[:, None], D.shape)
     vis[live] = rays.unblocked(oo[live], D[live])
-    return ((w * vis).sum(axis=1) * omega / samples)[:, None] * radiance[None], int(live.sum())
+    out, var = _cone_estimate(w, vis, omega, radiance, samples)
+    return out, var, int(live.sum())
 
 
 def _emitter(em, x, n, o, rays, rng, samples, eps):
     E0 = em.form_factors(x, n) @ em.exitance
     out = np.zeros((len(x), 3))
+    var = np.zeros(len(x))
     sel = np.flatnonzero(E0.max(axis=1) > 0)
     if not sel.size:
-        return out, 0
-    frac, cast = em.visible_fraction(x[sel], n[sel], o[sel], rays, rng, samples, eps)
+        return out, var, 0
+    frac, fvar, cast = em.visible_fraction(x[sel], n[sel], o[sel], rays, rng, samples, eps)
     out[sel] = E0[sel] * frac[:, None]
-    return out, cast
+    var[sel] = fvar * (E0[sel] @ LUMINANCE) ** 2
+    return out, var, cast
 
 
 #: Emitting surfaces whose connected region emits from less than this share of the scene's surface
@@ -276,8 +314,8 @@ def exact_light_columns(F, area, emitters, points, normals, valid, rays, rng, sa
         frac = np.zeros(len(x))
         live = np.flatnonzero(Fk.sum(axis=1) > 0)
         if live.size:
-            frac[live], c = em.visible_fraction(x[live], n[live], x[live] + rays.eps * n[live], rays, rng,
-                                                samples, rays.eps)
+            frac[live], _, c = em.visible_fraction(x[live], n[live], x[live] + rays.eps * n[live], rays, rng,
+                                                   samples, rays.eps)
             cast += c
         per_patch = np.zeros((len(x), len(cols)))
         np.add.at(per_patch.T, np.searchsorted(cols, em.patch), (Fk * frac[:, None]).T)

@@ -20,6 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from ..clusters import sample_points, side_normals
+from ..contacts import pocket_irradiance
 from ..lighting import shifted_pattern
 from ..sampling import cosine_directions, to_world
 
@@ -43,6 +44,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
     contact = np.zeros((P, M), dtype=bool)
     escaped = np.zeros(P)
     lost = np.zeros(P)
+    pocket = np.zeros((P, 3))
     eps = rays.eps
     normals = side_normals(elements)
     block = max(1, BLOCK_RAYS // (M * K))
@@ -55,8 +57,15 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         x, e, s = sample_points(sub, elements, shifted_pattern(i1 - i0, M, rng))
         n = normals[e, s]
         flat = lambda a: a.reshape(-1, *a.shape[2:])
-        pf, _ = contacts.partner(flat(x), elements.face[flat(e)], flat(s))
+        fe, fs = elements.face[flat(e)], flat(s)
+        pf, ps = contacts.partner(flat(x), fe, fs)
         touching = (pf >= 0).reshape(i1 - i0, M)
+        t = pf >= 0
+        if t.any():
+            rows = np.repeat(np.arange(i1 - i0), M)[t]
+            h = pocket_irradiance(scene, fe[t], fs[t], pf[t], ps[t])
+            pocket[i0:i1] = np.stack([np.bincount(rows, weights=h[:, c], minlength=i1 - i0) for c in range(3)], 1) \
+                / np.maximum(touching.sum(axis=1), 1)[:, None]
         o = x + eps * n
         d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
         oo = np.repeat(flat(o), K, axis=0)
@@ -86,6 +95,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
     share = valid.mean(axis=1)
     closed = (share > 0) & (escaped == 0) & (lost <= 0.005)
     info = {"valid": share, "escaped": escaped, "lost": lost, "closed": closed, "rays_per_patch": M * K,
+            "contact": contact.mean(axis=1), "pocket": pocket,
             "origins_per_patch": M,
             "samples": {"points": pts, "normals": nrm, "origins": pts + eps * nrm, "valid": valid,
                         "contact": contact}}

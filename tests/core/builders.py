@@ -1,0 +1,70 @@
+"""Small scene builders for the core tests: polygons added one by one, axis-aligned boxes, grids.
+
+Every face gets its own vertices unless a grid shares them; faces are one-sided unless marked."""
+import numpy as np
+
+from radiosity_addon.core import Scene
+
+
+class SceneBuilder:
+    def __init__(self):
+        self.V, self.F, self.rho, self.em, self.two = [], [], [], [], []
+
+    def face(self, poly, rho=0.5, emission=0.0, two_sided=False):
+        s = len(self.V)
+        self.V.extend(np.asarray(poly, float).tolist())
+        self.F.append(list(range(s, s + len(poly))))
+        self.rho.append(np.broadcast_to(rho, 3).tolist())
+        self.em.append(np.broadcast_to(emission, 3).tolist())
+        self.two.append(two_sided)
+        return len(self.F) - 1
+
+    def grid(self, x0, x1, y0, y1, z, n, rho=0.5, emission=0.0, up=True, two_sided=False):
+        """A horizontal n x n grid of quads sharing vertices; returns its face indices."""
+        xs, ys = np.linspace(x0, x1, n + 1), np.linspace(y0, y1, n + 1)
+        s = len(self.V)
+        self.V.extend([(x, y, z) for y in ys for x in xs])
+        first = len(self.F)
+        for j in range(n):
+            for i in range(n):
+                a = s + j * (n + 1) + i
+                q = [a, a + 1, a + n + 2, a + n + 1]
+                self.F.append(q if up else q[::-1])
+                self.rho.append(np.broadcast_to(rho, 3).tolist())
+                self.em.append(np.broadcast_to(emission, 3).tolist())
+                self.two.append(two_sided)
+        return np.arange(first, len(self.F))
+
+    def box(self, lo, hi, rho=0.5, emission=0.0, outward=True, skip=()):
+        """Axis-aligned box; skip: names of faces to leave out ('bottom', 'top', ...)."""
+        (x0, y0, z0), (x1, y1, z1) = lo, hi
+        faces = {
+            "bottom": [(x0, y0, z0), (x0, y1, z0), (x1, y1, z0), (x1, y0, z0)],
+            "top": [(x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)],
+            "front": [(x0, y0, z0), (x1, y0, z0), (x1, y0, z1), (x0, y0, z1)],
+            "back": [(x0, y1, z0), (x0, y1, z1), (x1, y1, z1), (x1, y1, z0)],
+            "left": [(x0, y0, z0), (x0, y0, z1), (x0, y1, z1), (x0, y1, z0)],
+            "right": [(x1, y0, z0), (x1, y1, z0), (x1, y1, z1), (x1, y0, z1)],
+        }
+        out = {}
+        for name, poly in faces.items():
+            if name not in skip:
+                out[name] = self.face(poly if outward else poly[::-1], rho, emission)
+        return out
+
+    def scene(self, lights=()):
+        return Scene(np.array(self.V), self.F, np.array(self.rho), np.array(self.em), lights,
+                     two_sided=np.array(self.two, dtype=bool))
+
+
+def points_on_face(scene, f, n, rng, margin=0.0):
+    """n random points on face f (a convex quad or triangle), kept `margin` (0..0.5, in the face's
+    parameters) away from its edges."""
+    v = scene.vertices[scene.faces[f]]
+    u, w = margin + (1 - 2 * margin) * rng.random((2, n))
+    if len(v) == 3:
+        flip = u + w > 1
+        u, w = np.where(flip, 1 - u, u), np.where(flip, 1 - w, w)
+        return v[0] + u[:, None] * (v[1] - v[0]) + w[:, None] * (v[2] - v[0])
+    return ((1 - u) * (1 - w))[:, None] * v[0] + (u * (1 - w))[:, None] * v[1] + (u * w)[:, None] * v[2] \
+        + ((1 - u) * w)[:, None] * v[3]
