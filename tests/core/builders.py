@@ -68,3 +68,19 @@ def points_on_face(scene, f, n, rng, margin=0.0):
         return v[0] + u[:, None] * (v[1] - v[0]) + w[:, None] * (v[2] - v[0])
     return ((1 - u) * (1 - w))[:, None] * v[0] + (u * (1 - w))[:, None] * v[1] + (u * w)[:, None] * v[2] \
         + ((1 - u) * w)[:, None] * v[3]
+
+
+def corner_mesh(scene, faces=None, flat=True):
+    """A CornerMesh of the scene's own faces (all, or `faces`): corners at the face vertices with
+    the face normal (flat) or the mean normal of the faces sharing the vertex (smooth)."""
+    from radiosity_addon.core.corners import CornerMesh
+    faces = np.arange(scene.n_faces) if faces is None else np.asarray(faces)
+    cv = np.concatenate([scene.faces[f] for f in faces])
+    cp = np.repeat(np.arange(len(faces)), [len(scene.faces[f]) for f in faces])
+    n = scene.face_normal[faces][cp]
+    if not flat:
+        acc = np.zeros((len(scene.vertices), 3))
+        np.add.at(acc, cv, n)
+        n = acc[cv] / np.linalg.norm(acc[cv], axis=1, keepdims=True)
+    centroid = np.array([scene.vertices[scene.faces[f]].mean(axis=0) for f in faces])
+    return CornerMesh(cv, cp, scene.vertices[cv], n, centroid, faces.astype(np.int64))

@@ -1,0 +1,136 @@
+"""Values at the corners of a polygon mesh, gathered at each corner's own point.
+
+corner_radiosity(result, mesh) -> (L,3) W/m^2 leaving each face corner on the side its normal
+points to, from Result.radiosity_at: exact direct light and the final gather at the vertex, with
+the corner's (shading) normal. Corners that share a vertex and a normal share one gather point;
+that point is the vertex moved PULL_EPS ray epsilons (Scene.ray_epsilon; at most half the way)
+towards the centre of the faces that share it, within the tangent plane. A vertex on a crease or on a
+contact line (a wall's corner on the floor, a column's foot) lies on the other surface too; the
+pull takes the point off that surface, to the side the corner belongs to, so its rays neither start
+inside the other surface nor leak under it. Where the point still lies inside another object (most
+of its rays reach one-sided backs), it is moved further, RETRY of the way, and gathered again.
+
+side_scores(result) -> (F,2,2): for each face and side, the share of the light leaving it that
+reaches another connected region of the scene, and the share that reaches anything: what a viewer
+of that side can see, used to pick the side a one-value-per-corner output shows.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .clusters import regions
+from .contacts import side_emission
+from .errors import InvalidScene
+
+PULL_EPS = 8.0
+RETRY = (0.25, 0.6)
+
+
+@dataclass
+class CornerMesh:
+    """A polygon mesh's corners in world space. corner_vertex, corner_poly: (L,) int; corner_pos,
+    corner_normal: (L,3) (unit shading normals); poly_centroid (n_polys,3); poly_face (n_polys,)
+    the core face of each polygon (-1: none, e.g. the original of a mesh whose modifiers changed its
+    topology: its corners are then free points, and poly_reflectance / poly_emission (n_polys,3)
+    give their material)."""
+    corner_vertex: np.ndarray
+    corner_poly: np.ndarray
+    corner_pos: np.ndarray
+    corner_normal: np.ndarray
+    poly_centroid: np.ndarray
+    poly_face: np.ndarray
+    poly_reflectance: np.ndarray = None
+    poly_emission: np.ndarray = None
+
+
+def gather_points(mesh, eps, flip=False):
+    """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3)) of the unique
+    gather points: corner -> keys[corner]; each point's polygon is the one of its corners whose
+    centre is nearest; directions point from each gather point towards the centre of its faces
+    (for retries). flip: the back side (normals reversed)."""
+    n = -mesh.corner_normal if flip else mesh.corner_normal
+    q = np.round(n * 1e5).astype(np.int64)
+    _, key = np.unique(np.column_stack([mesh.corner_vertex, q]), axis=0, return_inverse=True)
+    key = key.ravel()
+    G = int(key.max()) + 1 if len(key) else 0
+    count = np.bincount(key, minlength=G)[:, None]
+
+    def mean(a):
+        return np.stack([np.bincount(key, weights=a[:, c], minlength=G) for c in range(3)], axis=1) / count
+    v = mean(mesh.corner_pos)
+    nrm = mean(n)
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+    toward = mean(mesh.poly_centroid[mesh.corner_poly]) - v
+    toward -= np.einsum("ij,ij->i", toward, nrm)[:, None] * nrm          # stay in the tangent plane
+    dist = np.linalg.norm(toward, axis=1)
+    step = np.minimum(PULL_EPS * eps, 0.5 * dist)
+    direction = toward / np.maximum(dist, 1e-300)[:, None]
+    points = v + step[:, None] * direction
+    # the face of each point: among the corners' polygons, the one whose centre is nearest
+    c = mesh.poly_centroid[mesh.corner_poly]
+    d2 = ((c - points[key]) ** 2).sum(axis=1)
+    order = np.lexsort((d2, key))
+    first = order[np.searchsorted(key[order], np.arange(G))]
+    return key, points, nrm, mesh.corner_poly[first], direction * dist[:, None]
+
+
+def corner_radiosity(result, mesh, flip=False, progress=None):
+    """(L,3) W/m^2 leaving each corner of `mesh` (CornerMesh) on its normal's side (the back with
+    flip=True), and (L,) bool: False where even the moved points lie inside objects."""
+    if len(mesh.corner_vertex) == 0:
+        return np.zeros((0, 3)), np.zeros(0, dtype=bool)
+    key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip)
+    f = mesh.poly_face[poly]
+    H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress)
+    for frac in RETRY:
+        bad = np.flatnonzero(~valid)
+        if not bad.size:
+            break
+        h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True)
+        H[bad[ok]], valid[bad[ok]] = h[ok], True
+    scene = result.scene
+    known = f >= 0
+    side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
+    B = np.zeros_like(H)
+    B[known] = side_emission(scene, f[known], side[known]) + scene.reflectance[f[known]] * H[known]
+    if (~known).any():
+        if mesh.poly_reflectance is None:
+            raise InvalidScene("CornerMesh: polygons without a core face need poly_reflectance and poly_emission")
+        p = poly[~known]
+        B[~known] = mesh.poly_emission[p] + mesh.poly_reflectance[p] * H[~known]
+    return B[key], valid[key]
+
+
+def side_scores(result):
+    """(F,2,2) per face and side: [share of its light reaching another connected region, share
+    reaching anything], area-weighted over the face's elements (0 for a side that does not exist)."""
+    scene, el, lay = result.scene, result.elements, result.layout
+    F = result.transport.F
+    region = regions(scene)[lay.face]
+    hits = F.sum(axis=1, dtype=np.float64)
+    same = np.zeros(len(lay))
+    for r in np.unique(region):                    # F restricted to each region's own columns
+        cols = np.flatnonzero(region == r)
+        rows = cols
+        same[rows] = F[np.ix_(rows, cols)].sum(axis=1, dtype=np.float64)
+    other = hits - same
+    out = np.zeros((scene.n_faces, 2, 2))
+    for side in (0, 1):
+        sp = lay.side_patch[:, side]
+        ok = sp >= 0
+        w = el.area[ok]
+        den = np.bincount(el.face[ok], weights=w, minlength=scene.n_faces)
+        for k, v in enumerate((other, hits)):
+            num = np.bincount(el.face[ok], weights=w * v[sp[ok]], minlength=scene.n_faces)
+            out[:, side, k] = num / np.where(den > 0, den, 1.0)
+    return out
+
+
+def check_mesh(mesh, n_faces):
+    L = len(mesh.corner_vertex)
+    for name in ("corner_pos", "corner_normal"):
+        a = getattr(mesh, name)
+        if a.shape != (L, 3) or not np.isfinite(a).all():
+            raise InvalidScene(f"CornerMesh.{name} must be a finite ({L},3) array")
+    if (mesh.poly_face >= n_faces).any():
+        raise InvalidScene("CornerMesh.poly_face refers to a face the scene does not have")

@@ -1,0 +1,71 @@
+"""Corner values (core.corners): one gather per vertex and normal, moved off creases and contact
+lines, checked on a furnace with every kind of contact and on a lit room's creases."""
+import numpy as np
+
+from radiosity_addon.core import PointLight, bake
+from radiosity_addon.core.corners import corner_radiosity, gather_points, side_scores
+
+from .builders import SceneBuilder, corner_mesh
+from .test_gather import _furnace_scene
+
+
+def test_every_corner_of_a_furnace_reads_the_furnace_value():
+    """B = E / (1 - rho) = 2 at every corner: on the floor grid around and under the standing box,
+    on the box's bottom (a contact), on the intersecting boxes, on both sides of the plate 1 mm
+    above the floor, at the room's creases. Corners inside the other box are moved out first."""
+    scene = _furnace_scene()
+    result = bake(scene, patch_size=0.25, solver="conjugate_gradient", tolerance=1e-7)
+    mesh = corner_mesh(scene)
+    B, valid = corner_radiosity(result, mesh)
+    assert valid.mean() > 0.95
+    np.testing.assert_allclose(B[valid], 2.0, rtol=0.01)
+    two = scene.two_sided[mesh.poly_face[mesh.corner_poly]]
+    Bb, vb = corner_radiosity(result, mesh, flip=True)
+    np.testing.assert_allclose(Bb[two & vb], 2.0, rtol=0.01)
+
+
+def test_gather_points_leave_creases_and_share_vertices():
+    """Corners that share a vertex and a normal share a point; a room's corner vertex gets one point
+    per wall, each inside its wall and, moved 8 ray epsilons diagonally, off the other walls by
+    8 / sqrt(2) of them."""
+    b = SceneBuilder()
+    b.box((0, 0, 0), (1, 1, 1), outward=False)
+    scene = b.scene()
+    mesh = corner_mesh(scene)
+    key, x, n, poly, _ = gather_points(mesh, scene.ray_epsilon)
+    assert len(x) == 24                        # 8 vertices x 3 walls: no two walls share a normal
+    own = np.abs(np.einsum("ij,ij->i", x - scene.vertices[[scene.faces[f][0] for f in poly]], n))
+    assert (own < 1e-12).all()
+    off = np.sort(np.abs(np.concatenate([x, 1 - x], axis=1)), axis=1)[:, 1]     # 2nd nearest wall plane
+    np.testing.assert_allclose(off, 8 / np.sqrt(2) * scene.ray_epsilon, rtol=1e-6)
+
+
+def test_a_room_corner_reads_its_own_wall_not_the_other_one():
+    """A closed white room lit by a lamp near one wall: at the room's corners, the gathered value on
+    each wall agrees with a gather at a point 1 mm into that wall (the value there changes
+    smoothly): the corner point neither starts inside the other walls nor reads them."""
+    b = SceneBuilder()
+    b.box((0, 0, 0), (2, 2, 2), rho=0.6, outward=False)
+    scene = b.scene([PointLight((0.3, 1.0, 1.7), (50, 50, 50))])
+    result = bake(scene, patch_size=0.25)
+    mesh = corner_mesh(scene)
+    B, _ = corner_radiosity(result, mesh)
+    c = mesh.poly_centroid[mesh.corner_poly]
+    inward = mesh.corner_pos + 1e-3 * (c - mesh.corner_pos) / np.linalg.norm(c - mesh.corner_pos, axis=1,
+                                                                               keepdims=True)
+    ref = result.radiosity_at(inward, mesh.corner_normal, mesh.poly_face[mesh.corner_poly])
+    np.testing.assert_allclose(B, ref, rtol=0.03)
+
+
+def test_side_scores_pick_the_side_that_sees_the_scene():
+    """A two-sided ground with a box on it under the sky: the top sees another region (the box), the
+    bottom sees only open sky."""
+    from radiosity_addon.core import Sky
+    b = SceneBuilder()
+    g = b.grid(-2, 2, -2, 2, 0.0, 4, two_sided=True)
+    b.box((-0.5, -0.5, 0), (0.5, 0.5, 1.0))
+    scene = b.scene([Sky((1, 1, 1))])
+    result = bake(scene, patch_size=0.5)
+    s = side_scores(result)[g]
+    assert (s[:, 0, 0] > s[:, 1, 0]).sum() >= 12       # top reaches the box more than the bottom does
+    assert (s[:, 1, 1] == 0).all()                      # the bottom reaches nothing at all
