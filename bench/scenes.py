@@ -236,6 +236,37 @@ def _primitive(op, name, material, smooth, subsurf_levels=0, apply_modifiers=Tru
     return obj
 
 
+def canonical_order(obj, decimals=6):
+    """Rebuild obj's mesh with vertices sorted by position and faces sorted by their vertex tuples
+    (each rotated to start at its smallest vertex, winding kept), so that corner order does not
+    depend on how an operator happened to create the faces (bpy.ops.mesh.primitive_uv_sphere_add
+    orders its faces differently from run to run). Keeps smooth shading per face and materials."""
+    me = obj.data
+    co = np.array([v.co[:] for v in me.vertices])
+    order = np.lexsort(np.round(co, decimals).T[::-1])
+    new_index = np.empty(len(order), dtype=np.int64)
+    new_index[order] = np.arange(len(order))
+    faces = []
+    for p in me.polygons:
+        vs = [int(new_index[v]) for v in p.vertices]
+        k = vs.index(min(vs))
+        faces.append((tuple(vs[k:] + vs[:k]), p.use_smooth, p.material_index))
+    faces.sort()
+    mats = list(me.materials)
+    new = bpy.data.meshes.new(me.name)
+    new.from_pydata(co[order].tolist(), [], [list(f[0]) for f in faces])
+    new.update()
+    new.polygons.foreach_set("use_smooth", [f[1] for f in faces])
+    new.polygons.foreach_set("material_index", [f[2] for f in faces])
+    for m in mats:
+        new.materials.append(m)
+    old, obj.data = me, new
+    bpy.data.meshes.remove(old)
+    new.name = obj.name
+    new.update()
+    return obj
+
+
 def sun_lamp(name, direction, strength, angle_deg):
     """Sun light travelling along `direction` (world), irradiance `strength` W/m^2 normal to it."""
     light = bpy.data.lights.new(name, "SUN")
@@ -326,7 +357,8 @@ def interior(step=0.25):
     """Room 5 x 4 x 3 m ([0,5] x [0,4] x [0,3]), one mesh, normals inward, faces of about `step` m, a
     1.2 x 1.0 m window (x 1.9..3.1, z 1.0..2.0) cut into the y = 0 wall. A table (1.4 x 0.8 m top slab
     0.05 m thick at 0.70..0.75 m, four 0.06 m legs standing on the floor, all closed boxes), a cabinet
-    (0.8 x 0.5 x 1.8 m box on the floor), a UV sphere (32 x 16, r 0.25 m, smooth) resting on the table.
+    (0.8 x 0.5 x 1.8 m box on the floor), a UV sphere (32 x 16, r 0.25 m, smooth, faces put in a
+    canonical order: the operator's face order varies between runs) resting on the table.
     Sun 1 degree wide (strength 5) shining in through the window, sky (0.2, 0.35, 0.8) strength 1."""
     _start()
     L, W, H = 5.0, 4.0, 3.0
@@ -341,8 +373,9 @@ def interior(step=0.25):
     table = boxes_object("table", [((tx - 0.7, ty - 0.4, 0.70), (tx + 0.7, ty + 0.4, 0.75))] + legs, 0.1,
                          diffuse_material("wood", (0.55, 0.35, 0.2)))
     cabinet = box_object("cabinet", (4.0, 3.2, 0.0), (4.8, 3.7, 1.8), 0.2, diffuse_material("cabinet", (0.3, 0.4, 0.6)))
-    sphere = _primitive(bpy.ops.mesh.primitive_uv_sphere_add, "sphere", diffuse_material("sphere", (0.8, 0.8, 0.8)),
-                        smooth=True, segments=32, ring_count=16, radius=0.25, location=(tx + 0.3, ty + 0.1, 1.0))
+    sphere = canonical_order(_primitive(bpy.ops.mesh.primitive_uv_sphere_add, "sphere",
+                                        diffuse_material("sphere", (0.8, 0.8, 0.8)), smooth=True, segments=32,
+                                        ring_count=16, radius=0.25, location=(tx + 0.3, ty + 0.1, 1.0)))
     sun_lamp("sun", (-0.15, 0.75, -0.55), 5.0, 1.0)
     set_world(SKY_BLUE, 1.0)
     notes = ["room: one-sided walls, normals inward; the outside of the walls sees sun and sky",
@@ -459,4 +492,43 @@ def scene_hash(objects):
     for o in objects:
         h.update(o.name.encode())
         h.update(np.round(corner_positions(o) * 1e5).astype(np.int64).tobytes())
+    return h.hexdigest()[:16]
+
+
+def setup_hash(objects):
+    """sha256 (hex, 16 chars) of what lights the scene: every light (type, power, colour, size, angle,
+    cone, world matrix), the world's Background, and the materials of `objects` (node types and input
+    values). Together with scene_hash it identifies a reference's scene."""
+    import hashlib
+    h = hashlib.sha256()
+
+    def put(*vals):
+        for v in vals:
+            if isinstance(v, float):
+                v = round(v, 6)
+            elif hasattr(v, "__len__") and not isinstance(v, str):
+                v = [round(float(x), 6) for x in np.ravel(np.array(v, dtype=np.float64))]
+            h.update(repr(v).encode())
+
+    for o in sorted((o for o in bpy.context.scene.objects if o.type == "LIGHT"), key=lambda o: o.name):
+        li = o.data
+        put(o.name, li.type, li.energy, tuple(li.color), np.array(o.matrix_world))
+        for attr in ("shadow_soft_size", "angle", "spot_size", "spot_blend", "shape", "size", "size_y", "normalize"):
+            if hasattr(li, attr):
+                put(attr, getattr(li, attr))
+    world = bpy.context.scene.world
+    if world is not None and world.node_tree is not None:
+        bg = world.node_tree.nodes.get("Background")
+        if bg is not None:
+            put("world", tuple(bg.inputs["Color"].default_value), bg.inputs["Strength"].default_value)
+    for o in objects:
+        for mat in o.data.materials:
+            if mat is None or mat.node_tree is None:
+                continue
+            for node in sorted(mat.node_tree.nodes, key=lambda n: n.name):
+                put(mat.name, node.bl_idname)
+                for inp in node.inputs:
+                    if hasattr(inp, "default_value"):
+                        dv = inp.default_value
+                        put(inp.identifier, tuple(dv) if hasattr(dv, "__len__") else dv)
     return h.hexdigest()[:16]
