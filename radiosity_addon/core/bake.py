@@ -44,7 +44,7 @@ CLUSTERED = ("auto", "montecarlo")
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
                 sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
-                preview=None, gather_rays=256, gather_light_samples=64)
+                preview=None, gather_rays=256, gather_light_samples=64, gather_error=0.02)
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
 RAY_BUDGET = 3e6
@@ -124,7 +124,8 @@ class Result:
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
             emitters, _ = bright_emitters(self.scene, self.elements, lay)
             self._gather = Gather(self.scene, self.elements, ctx["rays"], ctx["contacts"], side_b,
-                                  self.scene.lights, emitters, ctx["gather_rays"], ctx["gather_light_samples"])
+                                  self.scene.lights, emitters, ctx["gather_rays"], ctx["gather_light_samples"],
+                                  ctx["gather_error"])
         return self._gather
 
     def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None):
@@ -216,7 +217,9 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     options: rays_per_pair, hemicube_resolution (128), rays_per_patch (1024), light_samples (4),
     sky_rays (256), probe_rays (64), ray_backend ("auto", "embree", "mathutils"), max_memory,
     max_iterations, preview (callable(B (P,3), patches) after every solver iteration), gather_rays
-    (256 final-gather rays per point), gather_light_samples (64 per soft light per point).
+    (256 final-gather rays per point at first), gather_light_samples (64 per soft light per point at
+    first), gather_error (0.02: points whose estimated error is larger are gathered again with 4x
+    the samples, up to 4096 rays; 1 switches the refinement off).
     """
     t_start = time.perf_counter()
     unknown = set(options) - set(DEFAULTS)
@@ -258,7 +261,8 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     ctx = dict(rays=None, contacts=None, eps=eps, seed=seed, solver=solver, tolerance=tolerance,
                light_samples=opts["light_samples"], sky_rays=opts["sky_rays"], clustered=clustered,
                max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"], preview=opts["preview"],
-               gather_rays=opts["gather_rays"], gather_light_samples=opts["gather_light_samples"])
+               gather_rays=opts["gather_rays"], gather_light_samples=opts["gather_light_samples"],
+               gather_error=opts["gather_error"])
     if backend_available(opts["ray_backend"]):         # only "analytic" without lights does without
         _ensure_rays(scene, elements, ctx)
     rays, contacts = ctx["rays"], ctx["contacts"]
@@ -425,5 +429,7 @@ def _validate(scene, form_factors, solver, tolerance, opts):
         v = opts[key]
         if not (isinstance(v, (int, np.integer)) and v >= 1):
             raise InvalidScene(f"{key} must be a positive integer, got {v!r}")
+    if not (isinstance(opts["gather_error"], (int, float)) and opts["gather_error"] > 0):
+        raise InvalidScene(f"gather_error must be a positive number, got {opts['gather_error']!r}")
     if opts["hemicube_resolution"] % 2:
         raise InvalidScene("hemicube_resolution must be even (the side faces are half height)")

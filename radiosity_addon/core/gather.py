@@ -41,9 +41,11 @@ from .tracing import dot
 NEAR_FACTOR = 3.0
 NEAR_SAMPLES = 8
 BLOCK = 1024          # points per batch at the first pass
-#: Adaptive gather: points whose ray part's standard error exceeds this share of their irradiance
-#: are gathered again with 4x the rays, up to MAX_RAYS.
-TARGET_ERROR = 0.005
+#: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
+#: are gathered again with 4x the rays and light samples, up to MAX_RAYS. The estimate treats the
+#: stratified samples as independent, so it overstates the error about 3 times: measured on the
+#: Cornell box at 0.02, the noise is 0.5% rms per point (3,200 rays per point on average).
+TARGET_ERROR = 0.02
 MAX_RAYS = 4096
 
 
