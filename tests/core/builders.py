@@ -84,3 +84,24 @@ def corner_mesh(scene, faces=None, flat=True):
         n = acc[cv] / np.linalg.norm(acc[cv], axis=1, keepdims=True)
     centroid = np.array([scene.vertices[scene.faces[f]].mean(axis=0) for f in faces])
     return CornerMesh(cv, cp, scene.vertices[cv], n, centroid, faces.astype(np.int64))
+
+
+def rect_uv(n_corners, u0, v0, u1, v1):
+    """UVs (k,2) mapping a quad's corners 0..3 to the rectangle's corners (u0,v0), (u1,v0), (u1,v1),
+    (u0,v1) (a triangle: the first three)."""
+    return np.array([(u0, v0), (u1, v0), (u1, v1), (u0, v1)])[:n_corners]
+
+
+def uv_mesh(scene, faces, uvs):
+    """Per-corner arrays of the scene's faces `faces` (flat normals) with UVs `uvs` (one (k,2) per
+    face), polygons triangulated as fans: dict(uv, corner_pos, corner_normal, corner_poly,
+    triangles, poly_face), the first five as texels.rasterize takes them."""
+    faces = np.asarray(faces)
+    cv = np.concatenate([scene.faces[f] for f in faces])
+    k = np.array([len(scene.faces[f]) for f in faces])
+    first = np.cumsum(k) - k
+    tris = np.array([(s, s + a, s + a + 1) for s, m in zip(first, k) for a in range(1, m - 1)], dtype=np.int64)
+    cp = np.repeat(np.arange(len(faces)), k)
+    return dict(uv=np.concatenate(uvs).astype(float), corner_pos=scene.vertices[cv],
+                corner_normal=scene.face_normal[faces][cp], corner_poly=cp, triangles=tris,
+                poly_face=faces.astype(np.int64))

@@ -1,0 +1,412 @@
+"""Lightmap texels (core.texels) against truth: exact coverage, points on the mesh, clamped border
+samples on shared edges (no step across seams), dilation, resolve's preferences, and real bakes
+against a closed-form form factor and a lamp's exact shadow and contact."""
+import numpy as np
+import pytest
+
+from radiosity_addon.core import Cancelled, PointLight, bake
+from radiosity_addon.core.closed_forms import point_to_parallel_rectangle
+from radiosity_addon.core.texels import dilate, rasterize, resolve, texel_inset, texel_radiosity
+
+from .builders import SceneBuilder, rect_uv, uv_mesh
+from .test_gather import _segment_hits_box
+
+MESH_KEYS = ("uv", "corner_pos", "corner_normal", "corner_poly", "triangles")
+
+
+def _raster(mesh, W, H, **kw):
+    return rasterize(*(mesh[k] for k in MESH_KEYS), W, H, **kw)
+
+
+def _quads(*quads):
+    """A scene of planar quads (corners, UV rectangle) -> (scene, uv_mesh)."""
+    b = SceneBuilder()
+    for corners, _ in quads:
+        b.face(corners)
+    scene = b.scene()
+    return scene, uv_mesh(scene, range(len(quads)), [rect_uv(4, *r) for _, r in quads])
+
+
+TILTED = [(0, 0, 0), (1, 0, 0.3), (1, 1, 0.5), (0, 1, 0.2)]          # planar: z = 0.3 x + 0.2 y
+UNIT = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+
+
+def _rect_overlap(rect, W, H):
+    """(H,W) exact area fraction of each texel inside the UV rectangle (u0, v0, u1, v1)."""
+    u0, v0, u1, v1 = rect
+    i, j = np.arange(W), np.arange(H)
+    ox = np.clip(np.minimum(u1 * W, i + 1) - np.maximum(u0 * W, i), 0, None)
+    oy = np.clip(np.minimum(v1 * H, j + 1) - np.maximum(v0 * H, j), 0, None)
+    return oy[:, None] * ox[None, :]
+
+
+def _image(tx, values, fill=0.0):
+    img = np.full((tx.height * tx.width,) + values.shape[1:], fill, dtype=values.dtype)
+    img[tx.texel] = values
+    return img.reshape((tx.height, tx.width) + values.shape[1:])
+
+
+# ---------------------------------------------------------------------------------- rasterising
+def test_coverage_of_a_quad_is_exact_per_texel():
+    """A quad (two triangles) on the UV rectangle [0.13,0.71] x [0.22,0.87] of a 37 x 23 image:
+    each texel's coverage is its exact overlap with the rectangle, the covered texels are exactly
+    those that overlap it, and coverage times texel area sums to the rectangle's area."""
+    rect = (0.13, 0.22, 0.71, 0.87)
+    _, mesh = _quads((TILTED, rect))
+    tx = _raster(mesh, 37, 23)
+    truth = _rect_overlap(rect, 37, 23)
+    cov = _image(tx, tx.coverage)
+    np.testing.assert_allclose(cov, truth, atol=1e-12)
+    covered = np.zeros(37 * 23, bool)
+    covered[tx.texel] = True
+    assert (covered.reshape(23, 37) == (truth > 0)).all()
+    assert abs(tx.coverage.sum() / (37 * 23) - 0.58 * 0.65) < 1e-9
+    assert tx.overlaps == 0 and (np.diff(tx.texel) > 0).all()
+    i, j = tx.ij
+    np.testing.assert_array_equal(j * 37 + i, tx.texel)
+
+
+def test_coverage_of_a_triangle_and_two_islands():
+    """A triangle island and a quad island: coverage sums to their UV areas (1e-9); every texel
+    whose centre lies inside a UV triangle is covered; each texel's coverage agrees with a
+    64 x 64 point count."""
+    b = SceneBuilder()
+    b.face([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    b.face(UNIT)
+    scene = b.scene()
+    tri_uv = np.array([(0.05, 0.1), (0.55, 0.3), (0.2, 0.62)])
+    rect = (0.6, 0.55, 0.93, 0.91)
+    mesh = uv_mesh(scene, [0, 1], [tri_uv, rect_uv(4, *rect)])
+    W = H = 24
+    tx = _raster(mesh, W, H)
+    tri_area = 0.5 * abs(np.cross(tri_uv[1] - tri_uv[0], tri_uv[2] - tri_uv[0]))
+    assert abs(tx.coverage.sum() / (W * H) - (tri_area + 0.33 * 0.36)) < 1e-9
+    # point counts: 64 x 64 per texel
+    k = 64
+    g = (np.arange(W * k) + 0.5) / (W * k)
+    U, V = np.meshgrid(g, g)                     # rows: v
+    uv2 = np.stack([U, V], -1).reshape(-1, 2)
+    inside = np.zeros(len(uv2), bool)
+    for t in mesh["triangles"]:
+        a, b_, c = mesh["uv"][t]
+        d = np.cross(b_ - a, c - a)
+        l1 = np.cross(uv2 - a, c - a) / d
+        l2 = np.cross(b_ - a, uv2 - a) / d
+        inside |= (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+    est = inside.reshape(H, k, W, k).mean(axis=(1, 3))
+    cov = _image(tx, tx.coverage)
+    assert np.abs(cov - est).max() < 0.035
+    centre = inside.reshape(H, k, W, k)[:, k // 2, :, k // 2]      # the point nearest each centre
+    assert (cov[centre] > 0).all()
+    assert tx.overlaps == 0
+
+
+def test_sub_samples_lie_on_the_planar_mesh_and_sample_a_linear_function_at_the_clamped_centre():
+    """A tilted planar quad: every sub-sample lies on its plane with its normal; a linear function
+    of position, resolved, equals its value at the texel's centre clamped to the island, exactly on
+    wholly covered texels and within the change over one texel elsewhere."""
+    rect = (0.13, 0.22, 0.71, 0.87)
+    W, H = 29, 31
+    _, mesh = _quads((TILTED, rect))
+    tx = _raster(mesh, W, H, samples=3)
+    p = tx.points.reshape(-1, 3)
+    np.testing.assert_allclose(p[:, 2], 0.3 * p[:, 0] + 0.2 * p[:, 1], atol=1e-12)
+    n = np.array([-0.3, -0.2, 1.0]) / np.linalg.norm([-0.3, -0.2, 1.0])
+    np.testing.assert_allclose(tx.normals.reshape(-1, 3), np.broadcast_to(n, p.shape), atol=1e-12)
+    assert (tx.poly == 0).all()
+    a = np.array([0.7, -1.3, 2.1])
+    value, missing = resolve((tx.points @ a)[..., None], np.ones(tx.inside.shape, bool), tx)
+    assert not missing.any()
+    i, j = tx.ij
+    c = np.stack([(i + 0.5) / W, (j + 0.5) / H], axis=1)
+    s = (np.clip(c, rect[:2], rect[2:]) - rect[:2]) / (np.array(rect[2:]) - rect[:2])     # quad parameters
+    X = np.array(TILTED, float)
+    x = X[0] + s[:, :1] * (X[1] - X[0]) + s[:, 1:] * (X[3] - X[0])          # a parallelogram: affine
+    err = np.abs(value[:, 0] - x @ a)
+    full = tx.coverage == 1
+    assert full.sum() > 200 and err[full].max() < 1e-12
+    texel_3d = np.linalg.norm((X[1] - X[0]) / (0.58 * W)) + np.linalg.norm((X[3] - X[0]) / (0.65 * H))
+    assert err.max() <= np.linalg.norm(a) * texel_3d
+    assert err[~full].max() > 1e-6           # border texels do differ from the unclamped centre
+
+
+def _bilinear(img, uv):
+    """Bilinear lookup (texel centres at (i+0.5)/W, row 0 at v = 0, clamped at the image edge)."""
+    H, W = img.shape[:2]
+    x, y = uv[:, 0] * W - 0.5, uv[:, 1] * H - 0.5
+    i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = (x - i0)[:, None], (y - j0)[:, None]
+
+    def at(i, j):
+        return img[np.clip(j, 0, H - 1), np.clip(i, 0, W - 1)]
+    return ((1 - fx) * (1 - fy) * at(i0, j0) + fx * (1 - fy) * at(i0 + 1, j0)
+            + (1 - fx) * fy * at(i0, j0 + 1) + fx * fy * at(i0 + 1, j0 + 1))
+
+
+def test_islands_sharing_an_edge_show_no_step_across_the_seam():
+    """A floor and a wall share the edge x = 1, z = 0 but lie in separate UV islands (the floor's
+    right side, the wall's bottom side). The clamped sub-samples of the border texels lie exactly on
+    the shared edge and span it; a smooth function of position, resolved, dilated and looked up
+    bilinearly at the edge from either island, steps by less than its change over one texel. With
+    an inset, the clamped points move that far into their own face."""
+    floor = (UNIT, (0.05, 0.1, 0.439, 0.489))          # right side 0.1 texel into its column
+    wall = ([(1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)], (0.53, 0.31, 0.93, 0.71))      # bottom: 0.16 texel
+    _, mesh = _quads(floor, wall)
+    W = H = 64
+    tx = _raster(mesh, W, H)
+    p, clamped = tx.points, ~tx.inside
+    on_edge = clamped & (np.abs(p[..., 0] - 1) < 1e-12) & (np.abs(p[..., 2]) < 1e-12)
+    for q in (0, 1):
+        mine = on_edge & (tx.poly == q)
+        assert mine.sum() >= 20
+        y = p[..., 1][mine]
+        assert y.min() < 0.02 and y.max() > 0.98
+
+    def f(x):
+        return np.sin(3 * x[..., 0]) + np.cos(2 * x[..., 1]) + 2 * x[..., 2] ** 2 + x[..., 2]
+    value, _ = resolve(f(p)[..., None], np.ones(p.shape[:2], bool), tx)
+    img, _ = dilate(_image(tx, value), _image(tx, np.ones(len(tx), bool), False), 3)
+    y = np.linspace(0.01, 0.99, 200)
+    uv_floor = np.stack([np.full_like(y, 0.439), 0.1 + 0.389 * y], 1)
+    uv_wall = np.stack([0.53 + 0.4 * y, np.full_like(y, 0.31)], 1)
+    step = np.abs(_bilinear(img, uv_floor) - _bilinear(img, uv_wall))[:, 0]
+    grad = np.sqrt((3 * np.cos(3)) ** 2 + (2 * np.sin(2 * y)) ** 2 + 1.0)   # |grad f| on the edge
+    texel_3d = 1 / (0.389 * W)
+    assert (step <= grad * texel_3d).all()
+    assert step.mean() <= 0.25 * (grad * texel_3d).mean()
+    inset = 1e-3
+    ti = _raster(mesh, W, H, inset=inset)
+    q = ti.points[on_edge]
+    off = np.where(ti.poly[on_edge] == 0, 1 - q[:, 0], q[:, 2])          # distance into the own face
+    assert (off >= inset * (1 - 1e-9)).all() and (off < 2 * inset).all()
+
+
+def test_overlapping_islands_are_reported():
+    """Two quads at different places whose UV rectangles overlap on [0.4,0.6] x [0.1,0.6] of a
+    20 x 20 image: the 4 x 10 texels there are reported; a copy of a quad at the same place with
+    the same UVs is not an overlap, a copy facing the other way is."""
+    A = (UNIT, (0.1, 0.1, 0.6, 0.6))
+    B = ([(2, 0, 0), (3, 0, 0), (3, 1, 0), (2, 1, 0)], (0.4, 0.1, 0.9, 0.6))
+    _, mesh = _quads(A, B)
+    tx = _raster(mesh, 20, 20)
+    i, j = tx.ij
+    assert tx.overlaps == 40
+    assert ((i[tx.overlap] >= 8) & (i[tx.overlap] < 12) & (j[tx.overlap] >= 2) & (j[tx.overlap] < 12)).all()
+    _, same = _quads(A, A)
+    assert _raster(same, 20, 20).overlaps == 0
+    _, flipped = _quads(A, (UNIT[::-1], (0.1, 0.1, 0.6, 0.6)))
+    assert _raster(flipped, 20, 20).overlaps == 100
+
+
+# ---------------------------------------------------------------------------------- dilate, resolve
+def test_dilation_fills_margin_rings_only_and_keeps_filled_texels():
+    """Filled texels never change; texels within `margin` rings (Chebyshev distance) of the filled
+    ones get the mean of their filled 8-neighbours ring by ring; the rest stay background; NaNs in
+    unfilled input never come out."""
+    rng = np.random.default_rng(0)
+    H, W = 30, 40
+    jj, ii = np.mgrid[:H, :W]
+    filled = (ii - 12) ** 2 + (jj - 14) ** 2 < 30
+    img = rng.random((H, W, 3))
+    img[~filled] = np.nan
+    out, done = dilate(img, filled, 3, background=-1.0)
+    assert not np.isnan(out).any()
+    np.testing.assert_array_equal(out[filled], img[filled])
+    fy, fx = np.nonzero(filled)
+    cheb = np.min(np.maximum(np.abs(jj[..., None] - fy), np.abs(ii[..., None] - fx)), axis=2)
+    assert (done == (cheb <= 3)).all()
+    assert (out[cheb > 3] == -1.0).all()
+    ring1 = np.argwhere(cheb == 1)
+    for y, x in ring1[:: max(1, len(ring1) // 10)]:
+        nb = [(y + a, x + b) for a in (-1, 0, 1) for b in (-1, 0, 1)
+              if (a or b) and 0 <= y + a < H and 0 <= x + b < W and filled[y + a, x + b]]
+        np.testing.assert_allclose(out[y, x], np.mean([img[q] for q in nb], axis=0), rtol=1e-12)
+    # unreachable texels stay background, and a full image is returned unchanged
+    assert dilate(img, filled, 0, 0.0)[0][~filled].max() == 0.0
+    np.testing.assert_array_equal(dilate(img[filled][None], np.ones((1, filled.sum()), bool), 5)[0][0], img[filled])
+
+
+def test_resolve_ignores_invalid_sub_samples_and_prefers_inside_and_open_ones():
+    """Invalid sub-samples are ignored; inside sub-samples win over clamped ones, open ones over
+    contact ones; a texel with no valid sub-sample is missing, and dilation fills it from its
+    neighbours."""
+    _, mesh = _quads((UNIT, (0.13, 0.22, 0.71, 0.87)))
+    tx = _raster(mesh, 16, 16)
+    N, S = tx.inside.shape
+    rng = np.random.default_rng(1)
+    values = rng.random((N, S, 2))
+    valid = rng.random((N, S)) > 0.3
+    dead = 17
+    valid[dead] = False
+    value, missing = resolve(values, valid, tx)
+    assert missing[dead] and missing.sum() == (~valid.any(axis=1)).sum()
+    for k in range(N):
+        if missing[k]:
+            continue
+        use = valid[k] & tx.inside[k] if (valid[k] & tx.inside[k]).any() else valid[k]
+        np.testing.assert_allclose(value[k], values[k][use].mean(axis=0), rtol=1e-12)
+    border = np.flatnonzero(tx.inside.any(axis=1) & ~tx.inside.all(axis=1))
+    assert border.size > 10
+    ones = np.ones((N, S), bool)
+    v_all, _ = resolve(values, ones, tx)
+    v_in = np.array([values[k][tx.inside[k]].mean(axis=0) for k in border])
+    np.testing.assert_allclose(v_all[border], v_in, rtol=1e-12)          # clamped ones ignored
+    contact = np.zeros((N, S), bool)
+    contact[:, 0] = True
+    v_c, _ = resolve(values, ones, tx, contact)
+    k = np.flatnonzero(tx.inside.all(axis=1))[0]
+    np.testing.assert_allclose(v_c[k], values[k, 1:].mean(axis=0), rtol=1e-12)
+    contact[k] = True
+    np.testing.assert_allclose(resolve(values, ones, tx, contact)[0][k], values[k].mean(axis=0), rtol=1e-12)
+    # the missing texel is filled from its neighbours by dilation
+    img = _image(tx, np.where(missing[:, None], 0.0, value))
+    done = _image(tx, ~missing, False)
+    out, ok = dilate(img, done, 2)
+    i, j = tx.ij
+    assert ok[j[dead], i[dead]]
+    nb = out[j[dead] - 1:j[dead] + 2, i[dead] - 1:i[dead] + 2].reshape(-1, 2)
+    w = done[j[dead] - 1:j[dead] + 2, i[dead] - 1:i[dead] + 2].ravel()
+    np.testing.assert_allclose(out[j[dead], i[dead]], nb[w].mean(axis=0), rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------------- real bakes
+def test_texels_under_a_small_emitter_read_the_closed_form_form_factor():
+    """A grey floor (rho 0.5) under a small black emitter square 0.6 m up: B = rho E F(dA -> square)
+    at every texel, the mean of the closed form over the sub-samples resolve uses (all valid;
+    inside ones where there are any); the emitter's texels read E. The same floor as polygons
+    without a core face (free points, reflectance given) reads the same."""
+    E = 10.0
+    b = SceneBuilder()
+    b.face([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], rho=0.5)
+    b.face([(-0.15, -0.15, 0.6), (-0.15, 0.15, 0.6), (0.15, 0.15, 0.6), (0.15, -0.15, 0.6)], rho=0.0,
+           emission=E)
+    scene = b.scene()
+    result = bake(scene, patch_size=0.5)
+    mesh = uv_mesh(scene, [0, 1], [rect_uv(4, 0.03, 0.04, 0.61, 0.62), rect_uv(4, 0.7, 0.7, 0.95, 0.95)])
+    tx = _raster(mesh, 20, 20, inset=texel_inset(scene))
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    assert img.dtype == np.float32 and img.shape == (20, 20, 3)
+    x = tx.points
+    F = point_to_parallel_rectangle(-0.15 - x[..., 0], 0.15 - x[..., 0], -0.15 - x[..., 1], 0.15 - x[..., 1], 0.6)
+    use = np.where(tx.inside.any(axis=1)[:, None], tx.inside, True)
+    truth = np.where(tx.poly[:, 0] == 0, 0.5 * E * (F * use).sum(axis=1) / use.sum(axis=1), E)
+    i, j = tx.ij
+    assert filled[j, i].all() and filled.sum() == len(tx)
+    np.testing.assert_allclose(img[j, i, 0], truth, rtol=1e-5)
+    free = texel_radiosity(result, tx, np.array([-1, 1]), poly_reflectance=np.full((2, 3), 0.5),
+                           poly_emission=np.zeros((2, 3)))[0]
+    floor = tx.poly[:, 0] == 0
+    np.testing.assert_allclose(free[j, i, 0][floor], truth[floor], rtol=1e-5)
+    with pytest.raises(Cancelled):
+        texel_radiosity(result, tx, mesh["poly_face"], progress=lambda f, m: False)
+
+
+def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
+    """A box [0.53,0.97]^2 x [0,0.4] on a 2 m floor lit by a lamp to its +x side. Floor texels
+    wholly under the box read 0 (the contact); texels cut by the box's footprint read the lit part
+    only: the mean over their inside sub-samples that are valid and not under the box (positive,
+    and at most the unoccluded value); no texel clear of the footprint and the shadow is darker
+    than its unoccluded direct light."""
+    lamp, P = np.array([1.9, 0.8, 1.0]), 40.0
+    lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
+    rho = 0.5
+    b = SceneBuilder()
+    b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=rho)
+    b.box(lo, hi, rho=rho)
+    scene = b.scene([PointLight(lamp, (P, P, P))])
+    result = bake(scene, patch_size=0.25)
+    W = 24
+    mesh = uv_mesh(scene, [0], [rect_uv(4, 0.02, 0.02, 0.98, 0.98)])
+    tx = _raster(mesh, W, W, inset=texel_inset(scene))
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    i, j = tx.ij
+    v = img[j, i, 0].astype(float)
+    assert filled[j, i].all()
+
+    # where each texel's square lies, from a 9 x 9 grid of points over it
+    g = np.linspace(0, 1, 9)
+    su, sv = np.broadcast_arrays((i[:, None, None] + g[None, :, None]) / W, (j[:, None, None] + g[None, None, :]) / W)
+    X = np.stack([(su - 0.02) / 0.96 * 2, (sv - 0.02) / 0.96 * 2, 0 * su], -1).reshape(len(tx), -1, 3)
+    on_floor = ((X[..., :2] >= 0) & (X[..., :2] <= 2)).all(axis=-1)
+    under = ((X[..., :2] > lo[:2]) & (X[..., :2] < hi[:2])).all(axis=-1)
+    shade = _segment_hits_box(X.reshape(-1, 3), np.broadcast_to(lamp, (X.size // 3, 3)), lo, hi).reshape(under.shape)
+    wholly_under = under.all(axis=1)
+    clear = ~(under | shade).any(axis=1) & on_floor.any(axis=1)
+    assert wholly_under.sum() >= 9 and clear.sum() > 300
+    assert (v[wholly_under] == 0).all()
+
+    x = tx.points
+    d = lamp - x
+    direct = P / (4 * np.pi) * d[..., 2] / (d * d).sum(-1) ** 1.5               # unoccluded, W/m^2
+    B, valid = result.radiosity_at(x.reshape(-1, 3), tx.normals.reshape(-1, 3), np.zeros(x.size // 3, int),
+                                   return_valid=True)
+    B, valid = B[:, 0].reshape(x.shape[:2]), valid.reshape(x.shape[:2])
+    open_ = ~((x[..., :2] > lo[:2]) & (x[..., :2] < hi[:2])).all(axis=-1)
+    use = tx.inside & valid & open_
+    k = np.flatnonzero(open_.any(axis=1) & ~open_.all(axis=1))        # sub-samples on both sides
+    assert len(k) >= 16 and use[k].any(axis=1).all()
+    lit_part = (B * use).sum(axis=1)[k] / use[k].sum(axis=1)
+    np.testing.assert_allclose(v[k], lit_part, rtol=0.02)
+    assert (v[k] > 0).all()
+    unoccluded = rho * (direct * use).sum(axis=1)[k] / use[k].sum(axis=1)
+    lit_side = ((i[k] + 0.5) / W - 0.02) / 0.96 * 2 > hi[0] - 0.1      # the footprint's lamp side
+    assert lit_side.sum() >= 4
+    assert (v[k][lit_side] >= 0.99 * unoccluded[lit_side]).all()
+    assert (v[k] <= 1.3 * unoccluded + 0.05 * unoccluded.max()).all()
+    c = np.flatnonzero(clear)
+    w = np.where(tx.inside[c].any(axis=1)[:, None], tx.inside[c], True)
+    floor_direct = rho * (direct[c] * w).sum(axis=1) / w.sum(axis=1)
+    assert (v[c] >= floor_direct * (1 - 1e-4)).all()
+
+
+def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
+    """The box's four walls under a lamp and a sky: their border texels' clamped points lie on the
+    floor (the walls' bottom edges) and on the box's vertical edges, which inset=texel_inset(scene)
+    moves off the other surface. Every texel is filled, and the texels along the floor agree with
+    a gather 2 mm higher (no sky leaking under the floor). Without the inset texel_radiosity
+    warns."""
+    from radiosity_addon.core import RadiosityWarning, Sky
+    lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
+    b = SceneBuilder()
+    b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=0.5)
+    box = b.box(lo, hi, rho=0.5)
+    scene = b.scene([PointLight((1.9, 0.8, 1.0), (40, 40, 40)), Sky((0.3, 0.3, 0.3))])
+    result = bake(scene, patch_size=0.25)
+    faces = [box[k] for k in ("front", "back", "left", "right")]
+    rects = [(0.02, 0.02, 0.48, 0.48), (0.52, 0.02, 0.98, 0.48), (0.02, 0.52, 0.48, 0.98), (0.52, 0.52, 0.98, 0.98)]
+    mesh = uv_mesh(scene, faces, [rect_uv(4, *r) for r in rects])
+    tx = _raster(mesh, 32, 32, inset=texel_inset(scene))
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    i, j = tx.ij
+    assert filled[j, i].all()
+    low = tx.points[..., 2].min(axis=1) < 1e-3
+    assert low.sum() >= 40
+    x = tx.points.reshape(-1, 3).copy()
+    x[:, 2] = np.maximum(x[:, 2], 2e-3)
+    ref = result.radiosity_at(x, tx.normals.reshape(-1, 3), mesh["poly_face"][tx.poly.ravel()])
+    ref, _ = resolve(ref.reshape(len(tx), -1, 3), np.ones(tx.inside.shape, bool), tx)
+    np.testing.assert_allclose(img[j, i, 0][low], ref[low, 0], rtol=0.02)
+    with pytest.warns(RadiosityWarning, match="inset"):
+        texel_radiosity(result, _raster(mesh, 4, 4), mesh["poly_face"])
+
+
+def test_rasterising_a_1024_texture_of_20000_triangles():
+    """10,000 quads (20,000 triangles), each its own UV island with a 2-texel margin, on a
+    1024 x 1024 image: the covered area is exact, nothing overlaps, every sub-sample lies on its
+    quad (no quadratic blow-up: pairs come from the triangles' texel boxes)."""
+    n, W, m = 100, 1024, 2 / 1024
+    I, J = (a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    q = len(I)
+    base = np.stack([I, J], 1) / n
+    offs = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    xy = base[:, None] + offs / n
+    pos = np.concatenate([xy, np.zeros_like(xy[..., :1])], axis=2).reshape(-1, 3)
+    uv = (base[:, None] + m + offs * (1 / n - 2 * m)).reshape(-1, 2)
+    c = np.arange(4 * q).reshape(q, 4)
+    tris = np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+    assert len(tris) == 20000
+    tx = rasterize(uv, pos, np.tile([0, 0, 1.0], (4 * q, 1)), np.repeat(np.arange(q), 4), tris, W, W)
+    assert abs(tx.coverage.sum() / W ** 2 - q * (1 / n - 2 * m) ** 2) < 1e-9
+    assert tx.overlaps == 0 and len(tx) > 0.35 * W * W
+    own = base[tx.poly]                                              # (N,S,2) the quad's lower corner
+    assert ((tx.points[..., :2] >= own - 1e-12) & (tx.points[..., :2] <= own + 1 / n + 1e-12)).all()
