@@ -31,6 +31,8 @@ from .progress import Progress
 
 #: (triangle, texel) pairs handled per NumPy batch while rasterising.
 PAIR_BATCH = 1 << 18
+#: Sub-samples placed on the mesh per batch while rasterising.
+SAMPLE_BATCH = 1 << 16
 #: Sub-samples gathered per call of Result.radiosity_at (bounds the gather's temporaries).
 GATHER_BATCH = 1 << 16
 #: A sub-sample is inside a triangle when its signed UV distance to every edge is >= -INSIDE_TOL
@@ -46,8 +48,8 @@ class Texels:
     sub-sample s = a*samples + b at texel offset ((a+0.5)/samples, (b+0.5)/samples)).
 
     texel (N,) int64 flat index j*W + i, ascending; coverage (N,) fraction of the texel's area
-    covered by triangles (summed over triangles, at most 1); points (N,S,3) m and normals (N,S,3)
-    unit shading normals of the sub-samples on the mesh; poly (N,S) polygon of each sub-sample;
+    covered by triangles (summed over triangles, at most 1); points (N,S,3) float64 m and normals
+    (N,S,3) float32 unit shading normals of the sub-samples on the mesh; poly (N,S) int32 polygon;
     inside (N,S) bool: the sub-sample lay inside a triangle before clamping; overlap (N,) bool: the
     texel is covered by two triangles at different 3-D locations (or facing opposite ways), i.e. by
     overlapping UV islands; the sub-sample then takes the lowest-numbered triangle. inset: metres
@@ -136,11 +138,12 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
         area = full.astype(np.float64)
         area[part] = orient[t[part]] * _square_overlap(P[t[part]] - o[part, None])
         ok = area > AREA_TOL
-        kept.append((t[ok], ij[ok, 1] * W + ij[ok, 0], area[ok], full[ok]))
+        kept.append((t[ok].astype(np.int32), ij[ok, 1] * W + ij[ok, 0], area[ok], full[ok]))
     pt, px, pa, pf = (np.concatenate(a) for a in zip(*kept)) if kept else (
-        np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, bool))
+        np.zeros(0, np.int32), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, bool))
     texel, row = np.unique(px, return_inverse=True)
-    row = row.ravel()
+    row = row.ravel().astype(np.int32)
+    del px
     N = len(texel)
     coverage = np.minimum(np.bincount(row, weights=pa, minlength=N), 1.0)
 
@@ -149,7 +152,7 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
     best = np.full(N * S, np.iinfo(np.int64).max, dtype=np.int64)   # (distance as float32 bits, triangle)
     n_in = np.zeros(N * S, dtype=np.int32)                            # triangles strictly containing it
     for sl in _slices(len(pt), PAIR_BATCH // S):
-        t, r, full = pt[sl], row[sl], pf[sl]
+        t, r, full = pt[sl].astype(np.int64), row[sl].astype(np.int64), pf[sl]
         d = np.zeros((len(t), S), dtype=np.float32)
         strict = np.repeat(full[:, None], S, axis=1)
         part = np.flatnonzero(~full)
@@ -162,8 +165,10 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
         key = (r[:, None] * S + np.arange(S)).ravel()
         np.minimum.at(best, key, ((d.view(np.int32).astype(np.int64) << 32) | t[:, None]).ravel())
         np.add.at(n_in, key[strict.ravel()], 1)
-    win = (best & 0xFFFFFFFF).reshape(N, S)
+    win = (best & 0xFFFFFFFF).astype(np.int32).reshape(N, S)
     inside = ((best >> 32) == 0).reshape(N, S)
+    multi = (n_in > 1).reshape(N, S)
+    del best, n_in
 
     # 3. points and normals of the sub-samples on their triangles (clamped ones: the nearest point)
     tri_pos, tri_nrm = pos[tris], nrm[tris]
@@ -172,8 +177,8 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
         twice = np.linalg.norm(np.cross(tri_pos[:, 1] - tri_pos[:, 0], tri_pos[:, 2] - tri_pos[:, 0]), axis=1)
         reach = np.linalg.norm(np.roll(tri_pos, -2, axis=1) - np.roll(tri_pos, -1, axis=1), axis=2)
         reach /= np.maximum(twice, 1e-300)[:, None]
-    points, normals = np.zeros((N, S, 3)), np.zeros((N, S, 3))
-    for sl in _slices(N, PAIR_BATCH // S):
+    points, normals = np.zeros((N, S, 3)), np.zeros((N, S, 3), dtype=np.float32)
+    for sl in _slices(N, SAMPLE_BATCH // S):
         w, out = win[sl].ravel(), np.flatnonzero(~inside[sl].ravel())
         q = (_origin(texel[sl], W)[:, None] + off).reshape(-1, 2)
         Q = P[w]
@@ -185,14 +190,13 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
         nv = np.einsum("mk,mkc->mc", lam, tri_nrm[w])
         length = np.linalg.norm(nv, axis=1, keepdims=True)
         normals[sl] = np.where(length > 1e-12, nv / np.maximum(length, 1e-300), geo[w]).reshape(-1, S, 3)
-    poly = cpoly[tris[win, 0]]
+    poly = cpoly[tris[win, 0]].astype(np.int32)
 
     # 4. overlapping islands: sub-samples strictly inside two triangles at different 3-D points
     overlap = np.zeros(N, dtype=bool)
-    multi = (n_in > 1).reshape(N, S)
     if multi.any():
         sel = np.flatnonzero(multi.any(axis=1)[row])
-        t, r = pt[sel], row[sel]
+        t, r = pt[sel].astype(np.int64), row[sel].astype(np.int64)
         mine = (dist(t, _origin(texel[r], W), off) > INSIDE_TOL).all(axis=1) & multi[r] & (t[:, None] != win[r])
         k, s = np.nonzero(mine)
         r, t, w = r[k], t[k], win[r[k], s]
