@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 
-from .clusters import PatchSet, cluster, single
+from .clusters import PatchSet, cluster, face_side_means, single
 from .contacts import Contacts, side_emission
 from .direct import hemisphere_probe, patch_direct
 from .elements import make_elements
@@ -89,15 +89,7 @@ class Result:
 
     def _face_mean(self, values, side=0):
         """Area-weighted mean of per-patch values over each face's elements on `side`."""
-        F = self.scene.n_faces
-        el, lay = self.elements, self.layout
-        sp = lay.side_patch[:, side]
-        ok = sp >= 0
-        w = el.area[ok]
-        num = np.stack([np.bincount(el.face[ok], weights=values[sp[ok], c] * w, minlength=F)
-                        for c in range(values.shape[1])], axis=1)
-        den = np.bincount(el.face[ok], weights=w, minlength=F)
-        return num / np.where(den > 0, den, 1.0)[:, None]
+        return face_side_means(values, self.layout, self.scene.n_faces)[:, side]
 
     @property
     def face_radiosity(self):

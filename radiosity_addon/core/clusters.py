@@ -45,6 +45,8 @@ class PatchSet:
     reflectance: np.ndarray   # (P,3)
     emission: np.ndarray      # (P,3) W/m^2
     size: float               # the clustering size, metres
+    member_face: np.ndarray = None    # (M,) face of each member's element
+    member_area: np.ndarray = None    # (M,) m^2
 
     def __len__(self):
         return len(self.area)
@@ -116,7 +118,7 @@ def _build(scene, elements, sides, key):
     lead = big[np.searchsorted(patch[big], np.arange(P))]
     return PatchSet(side_patch=side_patch, members=sides, first=first, area=area, centroid=centroid,
                     normal=normal, face=f[lead], side=s[lead], reflectance=rho, emission=emit,
-                    size=float(elements.patch_size))
+                    size=float(elements.patch_size), member_face=f, member_area=a)
 
 
 def existing_sides(scene, elements):
@@ -188,3 +190,17 @@ def sample_points(patches, elements, u):
     w = np.clip((target - lo) / a[k], 0.0, 1.0)                               # position within member
     e = m_e[k]
     return quad_points(elements.corners[e], np.stack([w, u[..., 1]], axis=-1)), e, m_s[k]
+
+
+def face_side_means(values, patches, n_faces):
+    """(F,2,C) area-weighted mean of per-patch values over each face side (0 where a side has no
+    patch). patches: a PatchSet, or one patch per element (patches.Patches: all fronts)."""
+    if isinstance(patches, PatchSet):
+        f, s, a, p = patches.member_face, patches.members[:, 1], patches.member_area, patches.member_patch
+    else:
+        f, s, a, p = patches.face, np.zeros(len(patches), dtype=np.int64), patches.area, np.arange(len(patches))
+    key = f * 2 + s
+    C = values.shape[1]
+    num = np.stack([np.bincount(key, weights=a * values[p, c], minlength=2 * n_faces) for c in range(C)], axis=1)
+    den = np.bincount(key, weights=a, minlength=2 * n_faces)
+    return (num / np.where(den > 0, den, 1.0)[:, None]).reshape(n_faces, 2, C)

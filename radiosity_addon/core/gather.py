@@ -24,6 +24,7 @@ side: they read the pocket's exact irradiance (contacts.pocket_irradiance), dark
 reach the back of one-sided faces: it lies inside an object, and its value means nothing.
 """
 import os
+import zlib
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -32,9 +33,9 @@ from .clusters import side_normals
 from .contacts import pocket_irradiance
 from .formfactors.clustered import BURIED
 from .formfactors.kernel import point_to_polygon
-from .lighting import LUMINANCE, light_irradiance, shifted_pattern
+from .lighting import LUMINANCE, light_irradiance, shifted_pattern, visible_ratio
 from .lights import Sky
-from .sampling import cosine_directions, quad_points, to_world
+from .sampling import clipped_quad_points, cosine_directions, to_world
 from .spatial import SphereIndex
 from .tracing import dot
 
@@ -98,7 +99,9 @@ class Gather:
 
             def run(job, K=K, level=level):
                 b, idx = job
-                rng = np.random.default_rng([seed, 17, level, b])
+                # streams keyed by the points themselves: the same points give the same values in any
+                # call, and different batches never repeat one another's noise
+                rng = np.random.default_rng([seed, 17, level, zlib.crc32(x[idx].tobytes())])
                 H[idx], valid[idx], error[idx], c = self._block(x[idx], n[idx], f[idx], rng, K)
                 counts.append(c)
                 return idx.size
@@ -173,11 +176,12 @@ class Gather:
         # estimator, so a closed scene of uniform radiosity reads it exactly at every point)
         key = np.stack([code // E2, (code % E2) // 2, code % 2], axis=1)
         near_share = np.zeros(free.size)
-        var_l = np.zeros(free.size)                       # variance of the sampled lights' luminance
+        var_l = np.zeros(free.size)              # variance of the sampled parts (lights, near visibility)
         L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
         Hn = np.zeros((free.size, 3))
         if len(key):
-            Hn, near_share, c = self._near(xf, nf, o, key, rng)
+            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays)
+            var_l += v
             cast += c
         for em in self.emitters:
             Fk = em.form_factors(xf, nf)
@@ -211,7 +215,10 @@ class Gather:
         ok = (front | self.has_back[e]) & ~self.emitting_side[e, s]
         return np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
 
-    def _near(self, x, n, o, key, rng):
+    def _near(self, x, n, o, key, rng, samples):
+        """Exact form factor x visible fraction x radiosity of the near element sides `key` (m,3) =
+        (point, element, side). Returns (H (N,3), near share (N,), variance (N,) of its luminance
+        from the visibility samples, rays cast)."""
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
         corners = el.corners[e]
@@ -219,19 +226,13 @@ class Gather:
         corners[back] = corners[back][:, ::-1]
         pn = self.side_normal[e, s]
         F = point_to_polygon(x[q], n[q], corners, pn)
-        u = shifted_pattern(len(key), NEAR_SAMPLES, rng)                      # points on the element
-        y = quad_points(el.corners[e][:, None], u)
-        v = y - x[q][:, None]
-        r2 = dot(v, v)
-        w = np.maximum(dot(v, n[q][:, None]), 0.0) * np.maximum(-dot(v, pn[:, None]), 0.0) / np.maximum(r2 * r2, 1e-300)
-        live = w > 0
-        vis = np.zeros(w.shape)
-        oo = np.broadcast_to(o[q][:, None], y.shape)
-        vis[live] = self.rays.visible(oo[live], (y + self.rays.eps * pn[:, None])[live])
-        ws = w.sum(axis=1)
-        frac = np.where(ws > 0, (w * vis).sum(axis=1) / np.where(ws > 0, ws, 1.0), 0.0)
+        y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng))
+        frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, np.broadcast_to(pn[:, None], y.shape), self.rays,
+                                         self.rays.eps)
         seen = F * frac
-        contrib = seen[:, None] * self.side_radiosity[e, s]
+        B = self.side_radiosity[e, s]
+        contrib = seen[:, None] * B
         H = np.stack([np.bincount(q, weights=contrib[:, c], minlength=len(x)) for c in range(3)], axis=1)
-        return H, np.bincount(q, weights=seen, minlength=len(x)), int(live.sum())
+        var = np.bincount(q, weights=fvar * (F * (B @ LUMINANCE)) ** 2, minlength=len(x))
+        return H, np.bincount(q, weights=seen, minlength=len(x)), var, cast
 

@@ -129,21 +129,28 @@ class Emitter:
 
     def visible_fraction(self, x, n, o, rays, rng, samples, eps):
         """(N,) visible fraction of the emitter from points x (origins o, lifted), by shadow rays to
-        `samples` stratified points weighted by the point-to-point kernel (ratio estimator).
-        Returns (fraction, its estimated variance (N,), rays cast)."""
+        `samples` stratified points (see visible_ratio). Returns (fraction, its variance, rays)."""
         y, ny = self.sample(shifted_pattern(len(x), samples, rng))      # (N,S,3)
-        v = y - x[:, None]
-        r2 = dot(v, v)
-        w = np.maximum(dot(v, n[:, None]), 0.0) * np.maximum(-dot(v, ny), 0.0) / np.maximum(r2 * r2, 1e-300)
-        live = w > 0
-        vis = np.zeros(w.shape)
-        oo = np.broadcast_to(o[:, None], y.shape)
-        vis[live] = rays.visible(oo[live], (y + eps * ny)[live])
-        ws = w.sum(axis=1)
-        safe = np.where(ws > 0, ws, 1.0)
-        frac = np.where(ws > 0, (w * vis).sum(axis=1) / safe, 0.0)
-        var = (w * w * (vis - frac[:, None]) ** 2).sum(axis=1) / (safe * safe)
-        return frac, var, int(live.sum())
+        return visible_ratio(x, n, o, y, ny, rays, eps)
+
+
+def visible_ratio(x, n, o, y, ny, rays, eps):
+    """Visible fraction (N,) of a surface from points x (N,3) with normals n, by shadow rays from
+    the lifted origins o to its sample points y (N,S,3) (normals ny, lifted by eps), weighted by
+    the point-to-point kernel cos cos / r^2: a ratio estimator, exact where the surface is wholly
+    visible or wholly hidden. Returns (fraction, its estimated variance (N,), rays cast)."""
+    v = y - x[:, None]
+    r2 = dot(v, v)
+    w = np.maximum(dot(v, n[:, None]), 0.0) * np.maximum(-dot(v, ny), 0.0) / np.maximum(r2 * r2, 1e-300)
+    live = w > 0
+    vis = np.zeros(w.shape)
+    oo = np.broadcast_to(o[:, None], y.shape)
+    vis[live] = rays.visible(oo[live], (y + eps * ny)[live])
+    ws = w.sum(axis=1)
+    safe = np.where(ws > 0, ws, 1.0)
+    frac = np.where(ws > 0, (w * vis).sum(axis=1) / safe, 0.0)
+    var = (w * w * (vis - frac[:, None]) ** 2).sum(axis=1) / (safe * safe)
+    return frac, var, int(live.sum())
 
 
 def light_irradiance(points, normals, origins, lights, emitters, rays, rng, samples=64, eps=None):

@@ -131,3 +131,51 @@ def quad_points(corners, u):
     pa = np.where(first[..., None], c[..., 1, :], c[..., 2, :])
     pb = np.where(first[..., None], c[..., 2, :], c[..., 3, :])
     return p0 + b1 * (pa - p0) + b2 * (pb - p0)
+
+
+def clip_to_halfspace(corners, x, n):
+    """Convex quads / triangles `corners` (N,4,3) clipped to the half-spaces (p - x) . n >= 0:
+    (polygons (N,5,3), vertex counts (N,)) (count < 3: nothing is left)."""
+    N = len(corners)
+    h = np.einsum("nkj,nj->nk", corners - x[:, None], n)
+    out = np.zeros((N, 8, 3))
+    cnt = np.zeros(N, dtype=np.int64)
+    rows = np.arange(N)
+    for k in range(4):                       # one Sutherland-Hodgman pass over the four edges
+        a, b = corners[:, k], corners[:, (k + 1) % 4]
+        ha, hb = h[:, k], h[:, (k + 1) % 4]
+        keep = ha >= 0
+        out[rows[keep], cnt[keep]] = a[keep]
+        cnt += keep
+        cross = (ha >= 0) != (hb >= 0)
+        t = np.where(cross, ha / np.where(cross, ha - hb, 1.0), 0.0)
+        out[rows[cross], cnt[cross]] = (a + t[:, None] * (b - a))[cross]
+        cnt += cross
+    return out[:, :5], np.minimum(cnt, 5)
+
+
+def clipped_quad_points(corners, x, n, u):
+    """Area-uniform points (N,S,3) on the part of each quad / triangle (N,4,3) in front of the
+    point x (N,3) with normal n, for uniforms u (N,S,2) (stratified u give stratified points);
+    where nothing is in front, on the whole quad. Samples spent behind a receiver's horizon would
+    carry no weight, so an element that straddles the horizon is sampled where it can be seen."""
+    poly, cnt = clip_to_halfspace(corners, x, n)
+    v0 = poly[:, :1]
+    tris = np.stack([np.broadcast_to(v0, (len(poly), 3, 3)), poly[:, 1:4], poly[:, 2:5]], axis=2)   # (N,3,3,3)
+    live = np.arange(3)[None] < (cnt[:, None] - 2)
+    area = np.where(live, np.linalg.norm(np.cross(tris[:, :, 1] - tris[:, :, 0], tris[:, :, 2] - tris[:, :, 0]),
+                                         axis=-1), 0.0)
+    total = area.sum(axis=1)
+    ok = total > 0
+    cum = np.cumsum(area, axis=1) / np.where(ok, total, 1.0)[:, None]
+    u0 = np.minimum(u[..., 0], 1 - 1e-12)
+    k = np.minimum((u0[..., None] >= cum[:, None, :]).sum(axis=2), 2)              # (N,S)
+    lo = np.where(k > 0, np.take_along_axis(cum, np.maximum(k - 1, 0), axis=1), 0.0)
+    hi = np.take_along_axis(cum, k, axis=1)
+    r1 = np.clip((u0 - lo) / np.maximum(hi - lo, 1e-300), 0.0, 1.0)
+    s = np.sqrt(r1)
+    t = np.take_along_axis(tris, k[..., None, None].repeat(3, axis=2).repeat(3, axis=3), axis=1)   # (N,S,3,3)
+    p = t[..., 0, :] + (s * (1 - u[..., 1]))[..., None] * (t[..., 1, :] - t[..., 0, :]) \
+        + (s * u[..., 1])[..., None] * (t[..., 2, :] - t[..., 0, :])
+    whole = quad_points(corners[:, None], u)
+    return np.where(ok[:, None, None], p, whole)
