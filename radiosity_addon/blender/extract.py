@@ -12,8 +12,11 @@ world space of the evaluated, modified meshes is used as is. Colours are linear 
   travelling along the lamp's -Z; area light of power P and area A -> AreaLight(exitance P/A*colour)
   ("Normalize" on; off: P*colour); world Background colour*strength -> Sky(radiance).
   Every light power is multiplied by 2^exposure and by the blackbody colour when "Temperature" is on.
-Two-sided mode passes every face twice (as is and reversed; the core keeps coincident back-to-back
-faces apart) and emitters emit from both sides, as in Cycles.
+Two-sided mode marks every face two-sided (Scene(two_sided=...): it receives, reflects and emits on
+both sides, as in Cycles); for the pairwise form factors, which need one-sided faces, every face
+is passed twice instead (as is and reversed). Per mesh, the corners' world positions and shading
+normals (Blender's corner normals: flat, smooth, sharp edges, custom normals) are kept for the
+final gather at the corners (core.corners).
 """
 import math
 from dataclasses import dataclass, field
@@ -23,6 +26,7 @@ import numpy as np
 from mathutils import Vector
 
 from ..core import AreaLight, PointLight, Scene, Sky, SunLight
+from ..core.corners import CornerMesh
 from ..core.scene import PLANARITY_TOLERANCE
 from .compat import node_tree
 
@@ -53,7 +57,23 @@ class MeshPart:
     material_index: np.ndarray   # (n_polys,)
     sharp_edge: np.ndarray       # (E,) bool
     matches_original: bool       # evaluated topology == obj.data topology
+    corner_normal: np.ndarray = None   # (L,3) world-space unit shading normal of every corner
+    poly_face: np.ndarray = None       # (n_polys,) core face of each polygon (its front), -1 if skipped
+    poly_reflectance: np.ndarray = None    # (n_polys,3)
+    poly_emission: np.ndarray = None       # (n_polys,3) W/m^2
+    original: CornerMesh = None    # the original mesh's corners when modifiers changed the topology
     skipped: int = 0             # degenerate polygons left out
+
+    def corner_mesh(self):
+        """The core.corners.CornerMesh of this mesh's corners (the original mesh's when modifiers
+        changed its topology: those corners are free points of the gather)."""
+        if not self.matches_original:
+            return self.original
+        poly_of = np.repeat(np.arange(self.n_polys), self.loop_total)
+        centroid = np.stack([np.bincount(poly_of, weights=self.corner_pos[:, k], minlength=self.n_polys)
+                             for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
+        return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
+                          self.poly_face, self.poly_reflectance, self.poly_emission)
 
 
 @dataclass
@@ -63,7 +83,7 @@ class Extracted:
     targets: list                     # the MeshParts to write (selected meshes)
     face_poly: np.ndarray             # (F,) global polygon index of each core face
     face_side: np.ndarray             # (F,) 0 = the side the normal points to, 1 = the back side
-    two_sided: bool
+    two_sided: bool                   # both sides baked (natively, or as duplicated faces)
     one_sided_area: float             # m^2, each polygon counted once
     reports: list = field(default_factory=list)
 
@@ -310,6 +330,16 @@ def _mesh_arrays(matrix, mesh):
     return co, corner_vert, corner_edge, loop_start, loop_total, material_index, sharp
 
 
+def corner_normals(matrix, mesh):
+    """(L,3) world-space unit shading normals of a mesh's corners (Blender 4.1+ corner_normals:
+    flat faces, smooth shading, sharp edges and custom normals), by the inverse transpose."""
+    n = np.empty(3 * len(mesh.loops))
+    mesh.corner_normals.foreach_get("vector", n)
+    m = np.linalg.inv(np.array(matrix)[:3, :3]).T
+    n = n.reshape(-1, 3) @ m.T
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+
+
 def _polygon_geometry(corner_pos, loop_start, loop_total):
     """Newell normal (unit) and area of every polygon, vectorised over corners."""
     poly_of = np.repeat(np.arange(len(loop_start)), loop_total)
@@ -349,8 +379,8 @@ def _core_faces(corner_pos, corner_vert, loop_start, loop_total, normal, ok):
 class _Builder:
     """Accumulates the meshes' core faces; one add() per mesh (object or instance)."""
 
-    def __init__(self, two_sided, notes, reports):
-        self.two_sided, self.notes, self.reports = two_sided, notes, reports
+    def __init__(self, two_sided, notes, reports, duplicate=False):
+        self.two_sided, self.notes, self.reports, self.duplicate = two_sided, notes, reports, duplicate
         self.parts, self.verts, self.faces, self.rho, self.emit, self.face_poly, self.face_side = \
             [], [], [], [], [], [], []
         self.n_verts = self.n_polys = 0
@@ -361,6 +391,7 @@ class _Builder:
         mesh = ob_eval.to_mesh()
         try:
             co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
+            cnormal = corner_normals(matrix, mesh)
             matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
                                            and len(mesh.loops) == len(obj.data.loops))
             slots = [s.material for s in ob_eval.material_slots]
@@ -382,7 +413,7 @@ class _Builder:
         if mirrored:
             normal = -normal
         part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
-                        mat_idx, sharp, matches)
+                        mat_idx, sharp, matches, corner_normal=cnormal)
         self.parts.append(part)
         if len(lstart) == 0:
             return
@@ -411,9 +442,15 @@ class _Builder:
         if mirrored:
             polys = [p[::-1] for p in polys]
         mats_f = mats[gpoly]
+        part.poly_reflectance, part.poly_emission = r_poly, e_obj[mats]
+        part.poly_face = np.full(len(lstart), -1, dtype=np.int64)
+        first = np.unique(gpoly, return_index=True)[1]          # a bent polygon's first triangle
+        part.poly_face[gpoly[first]] = len(self.faces) + first
+        if obj is not None and not matches:
+            part.original = _original_corners(obj, r_obj, e_obj)
         gpoly = gpoly + self.n_polys
         self.verts.append(co)
-        for side in ((0, 1) if self.two_sided else (0,)):
+        for side in ((0, 1) if self.duplicate and self.two_sided else (0,)):
             self.faces.extend(p if side == 0 else p[::-1] for p in polys)
             self.rho.append(r_poly[gpoly - self.n_polys])
             self.emit.append(e_obj[mats_f])
@@ -424,11 +461,27 @@ class _Builder:
         self.n_polys += len(lstart)
 
 
-def extract(context, targets, two_sided=True, depsgraph=None):
+def _original_corners(obj, r_obj, e_obj):
+    """CornerMesh of an object's original mesh (world space) with its materials, for a mesh whose
+    modifiers changed the topology: the attribute lives on these corners."""
+    mesh = obj.data
+    co, cvert, _, lstart, ltotal, mat_idx, _ = _mesh_arrays(obj.matrix_world, mesh)
+    poly_of = np.repeat(np.arange(len(lstart)), ltotal)
+    pos = co[cvert]
+    centroid = np.stack([np.bincount(poly_of, weights=pos[:, k], minlength=len(lstart)) for k in range(3)],
+                        axis=1) / np.maximum(ltotal, 1)[:, None]
+    mats = np.clip(mat_idx, 0, len(r_obj) - 1)
+    return CornerMesh(cvert, poly_of, pos, corner_normals(obj.matrix_world, mesh), centroid,
+                      np.full(len(lstart), -1, dtype=np.int64), r_obj[mats], e_obj[mats])
+
+
+def extract(context, targets, two_sided=True, depsgraph=None, duplicate_sides=False):
     """Build the core Scene from every visible mesh (objects and their instances, e.g. collection or
     geometry-nodes instances), lamp and the world of `context.scene`.
 
-    targets: original mesh objects to write later (they must be visible). Raises ExtractError."""
+    targets: original mesh objects to write later (they must be visible). duplicate_sides: pass a
+    two-sided bake's faces twice (for the pairwise form factors) instead of marking them two-sided.
+    Raises ExtractError."""
     depsgraph = depsgraph or context.evaluated_depsgraph_get()
     view_layer = context.view_layer
     notes = set()
@@ -437,7 +490,7 @@ def extract(context, targets, two_sided=True, depsgraph=None):
     hidden = [o.name for o in targets if o not in meshes]
     if hidden:
         raise ExtractError(f"selected mesh(es) not visible: {', '.join(hidden)}")
-    b = _Builder(two_sided, notes, reports)
+    b = _Builder(two_sided, notes, reports, duplicate_sides)
     for obj in meshes:
         b.add(obj, obj.name, obj.evaluated_get(depsgraph), obj.matrix_world)
     n_instances = 0
@@ -459,7 +512,8 @@ def extract(context, targets, two_sided=True, depsgraph=None):
     sky = world_sky(context.scene.world, notes)
     if sky is not None:
         lights.append(sky)
-    scene = Scene(np.concatenate(b.verts), b.faces, np.concatenate(b.rho), np.concatenate(b.emit), lights)
+    scene = Scene(np.concatenate(b.verts), b.faces, np.concatenate(b.rho), np.concatenate(b.emit), lights,
+                  two_sided=two_sided and not duplicate_sides)
     reports.extend(sorted(notes))
     target_parts = [p for p in b.parts if p.obj is not None and p.obj in targets]
     return Extracted(scene, b.parts, target_parts, np.concatenate(b.face_poly), np.concatenate(b.face_side),

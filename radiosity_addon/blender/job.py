@@ -7,9 +7,15 @@ import warnings
 import numpy as np
 
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
+from ..core.progress import Progress
 from ..core.transport import check_memory
 from .extract import ExtractError, extract
-from .write import render_colour_name, set_render_colour, show_preview, write_result
+from .write import chosen_sides, corner_values, render_colour_name, set_render_colour, show_preview, write_values
+
+#: form factors that need one-sided faces (a two-sided bake then passes every face twice)
+PAIRWISE = ("raycast", "analytic", "hemicube")
+#: share of the bake's progress bar the solve takes; the corner gather takes the rest
+SOLVE_SHARE = 0.5
 
 
 class BakeError(Exception):
@@ -29,7 +35,12 @@ class Job:
         else:   # automatic: `auto_patches` per side over the one-sided area of all visible meshes
             patch_size = float(np.sqrt(extracted.one_sided_area / max(settings.auto_patches, 1)))
         self.options = dict(patch_size=patch_size, form_factors=settings.form_factors, solver=settings.solver,
-                            tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair)
+                            tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair,
+                            gather_error=settings.gather_error)
+        self.corner_mode = settings.corner_values
+        # per object the side `attribute_name` shows (read here: the worker must not touch Blender data)
+        self.side_override = {p.obj.name: getattr(p.obj, "radiosity_side", "AUTO") for p in extracted.targets}
+        self.values = None               # per target part: ({side: (L,3)}, chosen sides), from run()
         self.result = None
         self.partial = None              # (radiosity, patches) while a shooting solve converges
         self.partial_version = 0
@@ -57,7 +68,8 @@ class Job:
             # (catch_warnings is process-wide; the main thread does not rely on warnings meanwhile)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RadiosityWarning)
-                self.result = bake(self.extracted.scene, progress=progress, **options)
+                self.result = bake(self.extracted.scene, progress=_scaled(progress, 0.0, SOLVE_SHARE), **options)
+                self.values = self._corner_values(_scaled(progress, SOLVE_SHARE, 1.0))
             self.warnings = [str(w.message) for w in caught if issubclass(w.category, RadiosityWarning)]
         except Cancelled:
             raise
@@ -70,6 +82,18 @@ class Job:
         self.seconds = time.perf_counter() - t
         return self.result
 
+    def _corner_values(self, progress):
+        """Corner values of every target mesh (once per mesh data) and the side each polygon shows."""
+        ex, out, seen = self.extracted, [], set()
+        parts = [p for p in ex.targets if not (p.obj.data.name_full in seen or seen.add(p.obj.data.name_full))]
+        for k, part in enumerate(parts):
+            sub = None if progress is None else Progress(
+                lambda f, m, k=k, name=part.obj.name: progress((k + f) / len(parts), f"corners of '{name}': {m}"))
+            values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub)
+            sides = chosen_sides(self.result, ex, part, self.side_override.get(part.obj.name, "AUTO"))
+            out.append((part, values, sides))
+        return out
+
     def finish(self, context):
         """Write the attributes and statistics; returns a one-line summary."""
         ex, r = self.extracted, self.result
@@ -80,7 +104,10 @@ class Job:
                 raise BakeError("a baked object was deleted during the bake; nothing was written") from None
             if changed:
                 raise BakeError(f"'{part.obj.name}' changed during the bake; nothing was written")
-        written = write_result(r, ex, self.attribute_name, self.smooth_angle)
+        written = []
+        for part, values, sides in self.values:
+            write_values(ex, part, values, sides, self.attribute_name)
+            written.append(part.obj.name)
         for part, name in self.render_colour:
             set_render_colour(part.obj.data, name)
         self.detail_report = _detail_report(r, ex)
@@ -105,16 +132,26 @@ class Job:
 
 
 def _detail_report(result, extracted):
-    """A warning when baked faces hold many patches: the corner attribute keeps only their corners."""
-    per_face = np.bincount(result.patches.face, minlength=extracted.scene.n_faces)
-    written = np.zeros(len(per_face), dtype=bool)
+    """A warning when baked faces are much larger than a patch: a corner attribute holds values at
+    their corners only, so the light inside them (shadows, contact darkening) cannot show."""
+    size = result.stats["patch_size"]
+    big = []
     for part in extracted.targets:
-        written |= (extracted.face_poly >= part.poly_offset) & (extracted.face_poly < part.poly_offset + part.n_polys)
-    coarse = int((per_face[written] > 4).sum()) // (2 if extracted.two_sided else 1)
-    if not coarse:
+        n = int((part.poly_area > 4 * size * size).sum())
+        if n:
+            big.append(f"'{part.obj.name}' ({n})")
+    if not big:
         return None
-    return (f"{coarse} baked face(s) hold more than 4 patches each: the colour attribute keeps only their "
-            "corner values; subdivide those faces to see the detail")
+    return ("Large faces on " + ", ".join(big[:5]) + (" and more" if len(big) > 5 else "")
+            + f": each spans more than 4 patches ({size:.3g} m), but a colour attribute holds values at face "
+            "corners only, so shadows and contacts inside those faces do not show; subdivide them")
+
+
+def _scaled(progress, start, end):
+    """progress(fraction, message) for a sub-range [start, end] of the bar (None stays None)."""
+    if progress is None:
+        return None
+    return lambda f, m: progress(start + (end - start) * f, m)
 
 
 class Worker:
@@ -155,8 +192,11 @@ class Worker:
 
 
 def _check_size(context, settings):
-    """Refuse huge scenes before converting them: every face is at least one patch (twice when
-    two-sided) and the core's dense matrix needs memory for patches^2 (raises SceneTooLarge)."""
+    """Refuse huge scenes before converting them (raises SceneTooLarge). With the pairwise form
+    factors every face is at least one patch (twice when two-sided) and the dense matrix needs
+    memory for patches^2; clustered patches follow the scene's extent, and the core checks them."""
+    if settings.form_factors not in PAIRWISE:
+        return
     depsgraph = context.evaluated_depsgraph_get()
     n = sum(len(o.evaluated_get(depsgraph).data.polygons) for o in context.scene.objects
             if o.type == "MESH" and o.visible_get(view_layer=context.view_layer))
@@ -187,7 +227,8 @@ def prepare(context, objects=None):
         raise BakeError(f"Output {settings.output!r} is not supported yet")
     try:
         _check_size(context, settings)
-        extracted = extract(context, targets, two_sided=settings.two_sided)
+        extracted = extract(context, targets, two_sided=settings.two_sided,
+                            duplicate_sides=settings.form_factors in PAIRWISE)
     except ExtractError as exc:
         raise BakeError(str(exc)) from None
     except SceneTooLarge as exc:

@@ -27,8 +27,15 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
         col.prop(rs, "tolerance")
         if rs.form_factors == "raycast":
             col.prop(rs, "rays_per_pair")
+        col.prop(rs, "corner_values")
+        if rs.corner_values == "GATHER":
+            col.prop(rs, "gather_error")
+        else:
+            col.prop(rs, "smooth_angle")
         col.prop(rs, "two_sided")
-        col.prop(rs, "smooth_angle")
+        obj = context.active_object
+        if rs.two_sided and obj is not None and obj.type == "MESH":
+            col.prop(obj, "radiosity_side", text=f"Side of '{obj.name}'")
         col.prop(rs, "output")
         col.prop(rs, "attribute_name")
         col.prop(rs, "show_in_viewport")

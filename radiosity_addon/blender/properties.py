@@ -4,10 +4,13 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 FORM_FACTORS = [
-    ("raycast", "Ray Cast", "Exact unoccluded form factors with ray-traced visibility (recommended)"),
+    ("auto", "Automatic", "Patches that follow the scene (clusters of small faces, pieces of large ones), "
+     "cosine rays between them, exact form factors to small lights (recommended)"),
+    ("raycast", "Ray Cast", "One patch per piece of every face; exact unoccluded form factors with "
+     "ray-traced visibility"),
     ("analytic", "Analytic", "Exact contour integrals; visibility only for closed-form safe scenes"),
     ("hemicube", "Hemicube", "Classic hemicube rasterisation (fast, aliases on small patches)"),
-    ("montecarlo", "Monte Carlo", "Random rays from each patch (noisy, unbiased)"),
+    ("montecarlo", "Monte Carlo", "The same as Automatic"),
 ]
 SOLVERS = [
     ("gauss_seidel", "Gauss-Seidel", "Iterative, in place; good default"),
@@ -16,10 +19,11 @@ SOLVERS = [
     ("conjugate_gradient", "Conjugate Gradient", "Krylov solver on the symmetrised system"),
     ("direct", "Direct", "Dense LU solve; exact, memory heavy"),
 ]
-#: quality preset -> (target patches per side when patch_size is 0, form_factors, solver, tolerance, rays)
+#: quality preset -> (target patches per side when patch_size is 0, form_factors, solver, tolerance,
+#: rays per pair, gather error)
 PRESETS = {
-    "PREVIEW": (400, "raycast", "gauss_seidel", 1e-3, 1),
-    "FINAL": (1500, "raycast", "gauss_seidel", 1e-5, 4),
+    "PREVIEW": (600, "auto", "gauss_seidel", 1e-3, 1, 0.05),
+    "FINAL": (2000, "auto", "gauss_seidel", 1e-4, 4, 0.02),
 }
 
 
@@ -31,8 +35,8 @@ def _apply_preset(self, _context):
     if self.quality in PRESETS:
         _applying = True
         try:
-            self.auto_patches, self.form_factors, self.solver, self.tolerance, self.rays_per_pair = \
-                PRESETS[self.quality]
+            (self.auto_patches, self.form_factors, self.solver, self.tolerance, self.rays_per_pair,
+             self.gather_error) = PRESETS[self.quality]
         finally:
             _applying = False
 
@@ -49,27 +53,38 @@ def _stat(key, default):
 
 class RadiositySettings(bpy.types.PropertyGroup):
     quality: EnumProperty(
-        name="Quality", items=[("PREVIEW", "Preview", "Coarse patches, loose tolerance: seconds"),
-                               ("FINAL", "Final", "Fine patches, tight tolerance, 4 rays per pair"),
+        name="Quality", items=[("PREVIEW", "Preview", "Coarse patches, a looser gather: seconds"),
+                               ("FINAL", "Final", "Finer patches, a tighter solve and gather"),
                                ("CUSTOM", "Custom", "Keep the settings below as they are")],
-        default="PREVIEW", update=_apply_preset)
+        default="FINAL", update=_apply_preset)
     patch_size: FloatProperty(
         name="Patch Size", description="Longest patch edge in metres (0 = automatic from Target Patches)",
         default=0.0, min=0.0, soft_max=10.0, subtype="DISTANCE", unit="LENGTH", precision=3)
     auto_patches: IntProperty(
         name="Target Patches", description="With automatic patch size: about this many patches per side "
-        "over all visible meshes (two-sided bakes use twice as many)", default=400, min=1, soft_max=5000,
+        "over all visible meshes (two-sided bakes use twice as many)", default=2000, min=1, soft_max=20000,
         update=_to_custom)
-    form_factors: EnumProperty(name="Form Factors", items=FORM_FACTORS, default="raycast", update=_to_custom)
+    form_factors: EnumProperty(name="Form Factors", items=FORM_FACTORS, default="auto", update=_to_custom)
     solver: EnumProperty(name="Solver", items=SOLVERS, default="gauss_seidel", update=_to_custom)
     tolerance: FloatProperty(name="Tolerance", description="Relative residual at which the solver stops",
-                             default=1e-3, min=1e-8, max=0.5, precision=6, update=_to_custom)
+                             default=1e-4, min=1e-8, max=0.5, precision=6, update=_to_custom)
     rays_per_pair: IntProperty(name="Rays per Pair", description="Visibility rays per patch pair (Ray Cast)",
-                               default=1, min=1, max=64, update=_to_custom)
+                               default=4, min=1, max=64, update=_to_custom)
+    corner_values: EnumProperty(
+        name="Corner Values", default="GATHER", items=[
+            ("GATHER", "Gathered", "Each corner gathered at its own point with its own normal: exact direct light, "
+             "contact shadows and crevices (recommended)"),
+            ("PATCH", "Patch Averages", "Each face shows the mean of its patches, averaged across smooth edges: "
+             "fast, but soft at contacts and corners")])
+    gather_error: FloatProperty(
+        name="Gather Error", description="Corners whose estimated error is above this share of their light are "
+        "gathered again with 4x the rays (estimate: about 3x the measured noise)", default=0.02, min=0.001,
+        max=1.0, precision=3, update=_to_custom)
     two_sided: BoolProperty(
         name="Two-Sided", default=True,
-        description="Light both sides of every face, as Cycles does (costs about 4x the time). Off: only "
-                    "the side the normal points to receives and emits light")
+        description="Light both sides of every face, as Cycles does. The attribute shows, per island, the side "
+                    "that faces the scene (an object can choose: Object > Radiosity Side); _front and _back hold "
+                    "both. Off: only the side the normal points to receives and emits light")
     smooth_angle: FloatProperty(
         name="Smooth Angle", description="Values are averaged across an edge only if the faces meet at less "
         "than this angle (and the edge is not marked sharp and the material is the same)",
@@ -98,11 +113,20 @@ class RadiositySettings(bpy.types.PropertyGroup):
     last_error: StringProperty(name="Last Problem", get=_stat("_last_error", ""))
 
 
+SIDES = [("AUTO", "Automatic", "The side that faces the scene: the side whose light reaches other objects"),
+         ("FRONT", "Front", "The side the normals point to"),
+         ("BACK", "Back", "The side opposite the normals")]
+
+
 def register():
     bpy.utils.register_class(RadiositySettings)
     bpy.types.Scene.radiosity = bpy.props.PointerProperty(type=RadiositySettings)
+    bpy.types.Object.radiosity_side = EnumProperty(
+        name="Radiosity Side", items=SIDES, default="AUTO",
+        description="Which side of this object's faces a two-sided bake shows in the attribute")
 
 
 def unregister():
+    del bpy.types.Object.radiosity_side
     del bpy.types.Scene.radiosity
     bpy.utils.unregister_class(RadiositySettings)

@@ -1,45 +1,34 @@
 """Core Result -> colour attributes on the baked meshes, and the previews (viewport, opt-in render).
 
 Every attribute is FLOAT_COLOR in the CORNER domain and holds exitant radiance B/pi in
-W/(m^2 sr) (linear RGB, alpha 1), i.e. what Cycles shows for that surface. A corner takes the value of
-the patch of its face nearest to it; corners meeting at a vertex are then averaged (weighted by face
-area) across every edge that is smooth: not marked sharp, same material, same baked side, and faces
-meeting at less than `smooth_angle`. Elsewhere the values jump, as the light does.
+W/(m^2 sr) (linear RGB, alpha 1), i.e. what Cycles shows for that surface.
 
-Two-sided bakes (see docs/blender.md) write `name` = per island the brighter of its two sides, plus
-`name_front` (the side the normal points to) and `name_back`; the preview material shows front or back
-as the camera sees them (Geometry > Backfacing).
+Corner values ("GATHER", the default): each corner's value is gathered at the corner itself, with
+its shading normal (core.corners: exact direct light and a final gather from the solution; corners
+sharing a vertex and a normal share one gather). Smooth-shaded corners therefore agree at a vertex,
+creases and contact lines keep their jumps, and nothing is averaged afterwards.
+Patch averages ("PATCH", fast): each polygon shows the area-weighted mean radiosity of its patches,
+averaged at shared vertices (weighted by face area) across smooth edges: not marked sharp, same
+material, same side, faces meeting at less than `smooth_angle`.
+
+Two-sided bakes write `name_front` (the side the normal points to), `name_back`, and `name`: per
+island, the side that faces the scene (the side whose light reaches other objects more; if neither
+reaches any, the one whose light reaches anything more; on a tie the front), unless the object
+says otherwise (Object.radiosity_side).
 """
 import json
 
 import bpy
 import numpy as np
 
+from ..core.clusters import face_side_means
+from ..core.corners import corner_radiosity, side_scores
 from .compat import ensure_node_tree
 
 PREVIEW_MATERIAL = "Radiosity Preview"
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
-
-
-def _corner_values(part, side, values, patch_poly, patch_side, centroid):
-    """(L,3) value per corner of `part`: the nearest patch of its polygon on the chosen side."""
-    P = part.n_polys
-    gpoly = np.arange(P) + part.poly_offset
-    order = np.argsort(patch_poly * 2 + patch_side, kind="stable")     # patches grouped by (polygon, side)
-    skeys = (patch_poly * 2 + patch_side)[order]
-    want = gpoly * 2 + side
-    first = np.searchsorted(skeys, want, side="left")
-    count = np.searchsorted(skeys, want, side="right") - first
-    poly_of = np.repeat(np.arange(P), part.loop_total)
-    out = np.zeros((len(poly_of), 3))
-    single = count[poly_of] == 1
-    out[single] = values[order[first[poly_of[single]]]]
-    for p in np.flatnonzero(count > 1):     # faces split into several patches: nearest one per corner
-        cand = order[first[p]:first[p] + count[p]]
-        s, t = part.loop_start[p], part.loop_total[p]
-        d = ((part.corner_pos[s:s + t, None, :] - centroid[None, cand, :]) ** 2).sum(axis=2)
-        out[s:s + t] = values[cand[d.argmin(axis=1)]]
-    return out
+#: a side counts as facing the scene more when its share is larger by this much
+SIDE_MARGIN = 1e-3
 
 
 def _components(n, i, j):
@@ -117,82 +106,103 @@ def _set_attribute(mesh, name, rgb):
     return attr
 
 
-def _nearest_patch_values(part, patch_idx, values, centroid, normal):
-    """For meshes whose modifiers change topology: each corner of the original mesh takes the value of
-    the nearest patch (among `patch_idx`) whose normal is within 60 degrees of the face's."""
-    from mathutils import kdtree
-    mesh = part.obj.data
-    if len(patch_idx) == 0:
-        return np.zeros((len(mesh.loops), 3))
-    m = np.array(part.obj.matrix_world)
-    co = np.empty(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
-    cv = np.empty(len(mesh.loops), dtype=np.int64)
-    mesh.loops.foreach_get("vertex_index", cv)
-    pn = np.empty(len(mesh.polygons) * 3)
-    mesh.polygons.foreach_get("normal", pn)
-    pn = pn.reshape(-1, 3) @ np.linalg.inv(m[:3, :3])
-    pn /= np.maximum(np.linalg.norm(pn, axis=1), 1e-300)[:, None]
-    lt = np.empty(len(mesh.polygons), dtype=np.int64)
-    mesh.polygons.foreach_get("loop_total", lt)
-    corner_n = np.repeat(pn, lt, axis=0)
-    tree = kdtree.KDTree(len(patch_idx))
-    for k, p in enumerate(patch_idx):
-        tree.insert(centroid[p], k)
-    tree.balance()
-    out = np.zeros((len(cv), 3))
-    for c in range(len(cv)):                  # per corner: kd-tree queries are per point
-        found = tree.find_n(co[cv[c]], 8)
-        best = next((i for _, i, _ in found if abs(normal[patch_idx[i]] @ corner_n[c]) > 0.5), found[0][1])
-        out[c] = values[patch_idx[best]]
+def _side_faces(extracted, part, side):
+    """(n_polys,) core face and (n_polys,) element side holding each polygon's `side`: the same
+    two-sided face and element side 1, or (pairwise form factors) the reversed copy's front."""
+    if side == 0 or extracted.scene.two_sided.any() or not extracted.two_sided:
+        return part.poly_face, np.full(part.n_polys, side)
+    key = extracted.face_poly * 2 + extracted.face_side
+    order = np.argsort(key, kind="stable")
+    want = (np.arange(part.n_polys) + part.poly_offset) * 2 + 1
+    pos = np.minimum(np.searchsorted(key[order], want), len(order) - 1)
+    faces = np.where((key[order][pos] == want) & (part.poly_face >= 0), order[pos], -1)
+    return faces, np.zeros(part.n_polys, dtype=np.int64)
+
+
+def _patch_values(values, patches, extracted, part, side, smooth_angle):
+    """PATCH mode: (L,3) corner values from the patches' radiosity `values` (P,3)."""
+    faces, fside = _side_faces(extracted, part, side)
+    means = face_side_means(values, patches, extracted.scene.n_faces)
+    poly_vals = np.where((faces >= 0)[:, None], means[np.maximum(faces, 0), fside], 0.0)
+    vals = np.repeat(poly_vals, part.loop_total, axis=0)
+    return _smooth(part, np.full(part.n_polys, side), vals, smooth_angle)
+
+
+def chosen_sides(result, extracted, part, override="AUTO"):
+    """(n_polys,) 0/1: the side `name` shows, one per island (see the module docstring)."""
+    if not extracted.two_sided or override == "FRONT":
+        return np.zeros(part.n_polys, dtype=np.int64)
+    if override == "BACK":
+        return np.ones(part.n_polys, dtype=np.int64)
+    scores = side_scores(result)
+    per_side = []
+    for side in (0, 1):
+        faces, fside = _side_faces(extracted, part, side)
+        per_side.append(np.where((faces >= 0)[:, None], scores[np.maximum(faces, 0), fside], 0.0))
+    label = islands(part)
+    w = part.poly_area
+    mean = [np.stack([np.bincount(label, weights=w * s[:, k], minlength=part.n_polys) for k in (0, 1)], 1)
+            / np.maximum(np.bincount(label, weights=w, minlength=part.n_polys), 1e-300)[:, None] for s in per_side]
+    other, hits = [m[:, 0] for m in mean], [m[:, 1] for m in mean]
+    back = (other[1] > other[0] + SIDE_MARGIN) | ((np.abs(other[1] - other[0]) <= SIDE_MARGIN)
+                                                 & (hits[1] > hits[0] + SIDE_MARGIN))
+    return back.astype(np.int64)[label]
+
+
+def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None):
+    """{side: (L,3) radiance B/pi per corner} for the sides baked (0; and 1 when two-sided).
+    NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH"."""
+    out = {}
+    sides = (0, 1) if extracted.two_sided else (0,)
+    for k, side in enumerate(sides):
+        sub = None
+        if progress is not None:
+            sub = lambda f, m, k=k: progress((k + f) / len(sides), m)
+        if mode == "PATCH" and part.matches_original:      # (a changed topology is always gathered)
+            out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
+            continue
+        mesh = part.corner_mesh()
+        if side == 1 and part.matches_original:
+            faces, _ = _side_faces(extracted, part, 1)
+            mesh = type(mesh)(**{**mesh.__dict__, "poly_face": faces})
+        B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub)
+        out[side] = B / np.pi
     return out
 
 
-def _brighter_side(part, lum, area):
-    """(n_polys,) 0/1: per island, the side with the higher area-weighted mean luminance (front on
-    ties). One choice per island keeps a surface from switching sides face by face."""
-    label = islands(part)
-    mean = [np.bincount(label, weights=lum[:, k], minlength=part.n_polys)
-            / np.maximum(np.bincount(label, weights=area[:, k], minlength=part.n_polys), 1e-300) for k in (0, 1)]
-    return (mean[1] > mean[0] * (1 + 1e-9)).astype(np.int64)[label]
+def write_values(extracted, part, values, sides, name="Radiosity", both_sides=True):
+    """Write `name` (the chosen side per polygon) and, two-sided, `name_front` / `name_back` on the
+    part's mesh (original object's data). values: corner_values(); sides: chosen_sides()."""
+    mesh = part.obj.data
+    if part.matches_original:
+        chosen = np.repeat(sides, part.loop_total)
+    else:       # modifiers changed the topology: one side for the whole object, by area
+        back = (part.poly_area * sides).sum() > 0.5 * part.poly_area.sum()
+        chosen = np.full(len(mesh.loops), int(back))
+    main = values[0] if 1 not in values else np.where(chosen[:, None] == 1, values[1], values[0])
+    _set_attribute(mesh, name, main)
+    if extracted.two_sided and both_sides:
+        _set_attribute(mesh, name + "_front", values[0])
+        _set_attribute(mesh, name + "_back", values[1])
+    mesh.color_attributes.active_color_name = name
+    mesh.update()
 
 
-def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236, both_sides=True):
-    """Write the attributes on every target mesh; returns the list of written object names.
-    result needs only .radiosity and .patches; both_sides=False skips the _front/_back pair."""
-    patches = result.patches
-    values = result.radiosity / np.pi
-    patch_poly = extracted.face_poly[patches.face]
-    patch_side = extracted.face_side[patches.face]
-    n_poly = max(p.poly_offset + p.n_polys for p in extracted.parts)
-    key = patch_poly * 2 + patch_side
-    w = patches.area
-    lum = np.bincount(key, weights=(values @ LUMINANCE) * w, minlength=2 * n_poly).reshape(n_poly, 2)
-    area = np.bincount(key, weights=w, minlength=2 * n_poly).reshape(n_poly, 2)
+def write_result(result, extracted, name="Radiosity", smooth_angle=0.5236, both_sides=True, mode="PATCH",
+                 overrides=None):
+    """Compute and write the attributes on every target mesh (main thread); returns the written
+    object names. The bake itself computes the values in its worker (corner_values) and calls
+    write_values; this one-call form serves the progressive preview (patch values)."""
     written, meshes = [], set()
     for part in extracted.targets:
         mesh = part.obj.data
         if mesh.name_full in meshes:      # linked duplicates: one attribute per mesh, the first wins
             continue
         meshes.add(mesh.name_full)
-        sl = slice(part.poly_offset, part.poly_offset + part.n_polys)
-        sides = [("", _brighter_side(part, lum[sl], area[sl]))]
-        if extracted.two_sided and both_sides:
-            sides += [("_front", np.zeros(part.n_polys, np.int64)), ("_back", np.ones(part.n_polys, np.int64))]
-        for suffix, side in sides:
-            if part.matches_original:
-                vals = _corner_values(part, side, values, patch_poly, patch_side, patches.centroid)
-                vals = _smooth(part, side, vals, smooth_angle)
-            else:
-                own = (patch_poly >= part.poly_offset) & (patch_poly < part.poly_offset + part.n_polys)
-                chosen = side[np.clip(patch_poly - part.poly_offset, 0, part.n_polys - 1)] == patch_side
-                vals = _nearest_patch_values(part, np.flatnonzero(own & chosen), values, patches.centroid,
-                                             patches.normal)
-            _set_attribute(mesh, name + suffix, vals)
-        mesh.color_attributes.active_color_name = name
-        mesh.color_attributes.render_color_index = mesh.color_attributes.find(name)
-        mesh.update()
+        values = corner_values(result, extracted, part, mode, smooth_angle)
+        sides = chosen_sides(result, extracted, part, (overrides or {}).get(part.obj.name, "AUTO")) \
+            if hasattr(result, "transport") else np.zeros(part.n_polys, dtype=np.int64)
+        write_values(extracted, part, values, sides, name, both_sides)
         written.append(part.obj.name)
     return written
 

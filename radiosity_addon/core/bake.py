@@ -36,7 +36,7 @@ from .sampling import stratified_points
 from .scene import Scene
 from .solvers import SOLVERS, solve
 from .tracing import ElementRays
-from .transport import CLOSED_LOSS, Transport, balance, check_memory, symmetrize
+from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_memory, symmetrize
 
 FORM_FACTORS = ("auto",) + METHODS
 #: Methods that solve on clusters of element sides (the others need one convex patch per element).
@@ -237,6 +237,7 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     elif not (isinstance(patch_size, (int, float)) and np.isfinite(patch_size) and patch_size > 0):
         raise InvalidScene(f"patch_size must be a positive length in metres or None, got {patch_size!r}")
     if clustered:
+        check_elements(count_patches(scene, patch_size), opts["max_memory"])   # bounds make_elements' count
         elements = make_elements(scene, patch_size)
         layout = cluster(scene, elements, patch_size)
         patches = layout

@@ -88,7 +88,12 @@ def corner_radiosity(result, mesh, flip=False, progress=None):
             break
         h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True)
         H[bad[ok]], valid[bad[ok]] = h[ok], True
+    # the irradiance is shared by a gather point's corners; each corner reflects it with its own
+    # polygon's material (corners at a material border share a point, not a colour)
+    H, valid = H[key], valid[key]
     scene = result.scene
+    f = mesh.poly_face[mesh.corner_poly]
+    n = -mesh.corner_normal if flip else mesh.corner_normal
     known = f >= 0
     side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
     B = np.zeros_like(H)
@@ -96,9 +101,9 @@ def corner_radiosity(result, mesh, flip=False, progress=None):
     if (~known).any():
         if mesh.poly_reflectance is None:
             raise InvalidScene("CornerMesh: polygons without a core face need poly_reflectance and poly_emission")
-        p = poly[~known]
+        p = mesh.corner_poly[~known]
         B[~known] = mesh.poly_emission[p] + mesh.poly_reflectance[p] * H[~known]
-    return B[key], valid[key]
+    return B, valid
 
 
 def side_scores(result):

@@ -62,6 +62,25 @@ def check_memory(n_patches, solver, max_memory=None):
     return need
 
 
+#: Bytes a bake holds per element at its peak: corners, normals, areas, patch maps, two float32
+#: triangles for Embree and their BVH, the gather's spatial index.
+ELEMENT_BYTES = 1200
+
+
+def check_elements(n_elements, max_memory=None):
+    """Raise SceneTooLarge before cutting the faces into n_elements pieces that would not fit."""
+    need = int(ELEMENT_BYTES * n_elements + 200e6)
+    if max_memory is None:
+        avail = available_memory()
+        max_memory = None if avail is None else 0.8 * avail
+    if max_memory is not None and need > max_memory:
+        raise SceneTooLarge(
+            f"cutting the faces into pieces of the patch size gives about {n_elements} elements, which need "
+            f"about {need / 2**30:.1f} GiB, but only {max_memory / 2**30:.1f} GiB may be used; "
+            "increase patch_size (the count falls with its square) or bake fewer objects")
+    return need
+
+
 def matvec(F, X):
     """F @ X for float32 F and float64 X (P,C), the fast product the iterations use.
 

@@ -221,9 +221,12 @@ def test_undo_restores_the_mesh(addon):
 
 
 def test_huge_scene_refused_before_converting(addon):
+    """With pairwise form factors every face is a patch: 1M faces cannot have a dense matrix, and
+    that is said before the scene is converted. (Clustered patches follow the extent instead.)"""
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=1000, y_subdivisions=1000, size=10)   # ~1M faces
     _sun(1.0)
     select_only(bpy.data.objects["Grid"])
+    addon.form_factors = "raycast"
     with pytest.raises(BakeError, match="too large"):
         prepare(bpy.context)
     assert bpy.ops.radiosity.bake() == {"CANCELLED"}
@@ -284,7 +287,8 @@ def test_coarse_faces_are_reported(addon):
     job = prepare(bpy.context)
     job.run()
     job.finish(bpy.context)
-    assert job.detail_report and job.detail_report.startswith("1 baked face(s)")
+    assert job.detail_report and job.detail_report.startswith("Large faces on 'Plane' (1)")
+    assert "subdivide" in job.detail_report
     addon.patch_size = 2.0
     job = prepare(bpy.context)
     job.run()

@@ -35,14 +35,20 @@ def test_sun_on_plane(addon, two_sided):
 
 
 def test_sun_from_below_lights_the_back_side(addon):
-    """Two-sided: a plane lit from behind stores its back side (the brighter one)."""
+    """Two-sided: a plane lit from behind. Its back holds the light (_back); alone in the scene
+    neither side sees anything, so the attribute shows the front (the normal's side), unless the
+    object asks for its back."""
     rho, S = 0.6, 2.0
     plane = grid("Plane", 1.0, 1, material=diffuse_material("grey", (rho, rho, rho)))
     _sun(S, (math.pi, 0, 0))                  # light travels +Z, the plane's normal is +Z
     select_only(plane)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    np.testing.assert_allclose(attribute(plane)[:, :3], rho * S / math.pi, rtol=1e-6)
+    np.testing.assert_allclose(attribute(plane, "Radiosity_back")[:, :3], rho * S / math.pi, rtol=1e-6)
     np.testing.assert_allclose(attribute(plane, "Radiosity_front")[:, :3], 0.0, atol=1e-9)
+    np.testing.assert_allclose(attribute(plane)[:, :3], 0.0, atol=1e-9)
+    plane.radiosity_side = "BACK"
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(attribute(plane)[:, :3], rho * S / math.pi, rtol=1e-6)
 
 
 def test_point_light_over_plane(addon):
