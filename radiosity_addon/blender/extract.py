@@ -7,8 +7,9 @@ world space of the evaluated, modified meshes is used as is. Colours are linear 
   and on the Base Color of a UV-mapped mesh -> its mean over each face's UV area.
 - emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
   strength S has radiance S*C.
-- lights: point/spot power P W -> PointLight(P*colour) (intensity P/(4 pi); "Normalize" off: P r^2
-  for radius r, P/pi for radius 0, as Cycles does); sun strength S W/m^2 -> SunLight(S*colour)
+- lights: point/spot power P W -> PointLight(P*colour, radius) (intensity P/(4 pi); "Normalize"
+  off: P r^2 for radius r, P/pi for radius 0, as Cycles does; a sphere, or with "Soft Falloff" a
+  disc facing each point, as Cycles); sun strength S W/m^2 -> SunLight(S*colour, angle)
   travelling along the lamp's -Z; area light of power P and area A -> AreaLight(exitance P/A*colour)
   ("Normalize" on; off: P*colour); world Background colour*strength -> Sky(radiance).
   Every light power is multiplied by 2^exposure and by the blackbody colour when "Temperature" is on.
@@ -62,6 +63,7 @@ class MeshPart:
     poly_reflectance: np.ndarray = None    # (n_polys,3)
     poly_emission: np.ndarray = None       # (n_polys,3) W/m^2
     original: CornerMesh = None    # the original mesh's corners when modifiers changed the topology
+    corner_target: np.ndarray = None   # (L,3) centre of the loop triangle each corner is baked on
     skipped: int = 0             # degenerate polygons left out
 
     def corner_mesh(self):
@@ -73,7 +75,7 @@ class MeshPart:
         centroid = np.stack([np.bincount(poly_of, weights=self.corner_pos[:, k], minlength=self.n_polys)
                              for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
         return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
-                          self.poly_face, self.poly_reflectance, self.poly_emission)
+                          self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target)
 
 
 @dataclass
@@ -257,8 +259,9 @@ def convert_light(obj, notes):
     m = obj.matrix_world
     power = light.energy * _light_colour(light)
     if light.type in ("POINT", "SPOT"):
-        if light.shadow_soft_size > 0:
-            notes.add(f"light '{obj.name}': radius {light.shadow_soft_size:.3g} m treated as a point")
+        radius = float(light.shadow_soft_size)
+        # Blender 4.0+: "Soft Falloff" (the default) makes Cycles use a disc facing each point
+        sphere = not getattr(light, "use_soft_falloff", False)
         if not getattr(light, "normalize", True):
             # measured against Cycles 5.0: without Normalize a sphere lamp of radius r has intensity
             # P r^2 per steradian (its radiance is P/pi), a radius-0 lamp P/pi; normalized: P/(4 pi)
@@ -270,11 +273,11 @@ def convert_light(obj, notes):
                 notes.add(f"spot light '{obj.name}': the square cone is treated as round")
             direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
             return PointLight(pos, power, spot_direction=direction, spot_angle=light.spot_size,
-                              spot_blend=light.spot_blend)
-        return PointLight(pos, power)
+                              spot_blend=light.spot_blend, radius=radius, sphere=sphere)
+        return PointLight(pos, power, radius=radius, sphere=sphere)
     if light.type == "SUN":
         direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
-        return SunLight(direction, power)
+        return SunLight(direction, power, angle=float(light.angle))
     if light.type == "AREA":
         corners = _area_polygon(light, m)
         area = 0.5 * np.linalg.norm(np.cross(corners, np.roll(corners, -1, axis=0)).sum(axis=0))
@@ -328,6 +331,23 @@ def _mesh_arrays(matrix, mesh):
     if attr is not None and attr.domain == "EDGE" and len(sharp):
         attr.data.foreach_get("value", sharp)
     return co, corner_vert, corner_edge, loop_start, loop_total, material_index, sharp
+
+
+def _loop_triangle_centres(mesh, co):
+    """(L,3) centre of the first of Blender's loop triangles that holds each corner: a vertex
+    colour bake evaluates a corner on that triangle, so the gather leans towards its centre."""
+    mesh.calc_loop_triangles()
+    tri = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
+    mesh.loop_triangles.foreach_get("loops", tri)
+    tri = tri.reshape(-1, 3)
+    cv = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", cv)
+    centre = co[cv[tri]].mean(axis=1)
+    out = np.zeros((len(mesh.loops), 3))
+    order = np.arange(len(tri))[::-1]             # the first triangle holding a loop wins
+    for k in range(3):
+        out[tri[order, k]] = centre[order]
+    return out
 
 
 def corner_normals(matrix, mesh):
@@ -392,6 +412,7 @@ class _Builder:
         try:
             co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
             cnormal = corner_normals(matrix, mesh)
+            ctarget = _loop_triangle_centres(mesh, co)
             matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
                                            and len(mesh.loops) == len(obj.data.loops))
             slots = [s.material for s in ob_eval.material_slots]
@@ -413,7 +434,7 @@ class _Builder:
         if mirrored:
             normal = -normal
         part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
-                        mat_idx, sharp, matches, corner_normal=cnormal)
+                        mat_idx, sharp, matches, corner_normal=cnormal, corner_target=ctarget)
         self.parts.append(part)
         if len(lstart) == 0:
             return

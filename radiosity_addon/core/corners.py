@@ -2,12 +2,11 @@
 
 corner_radiosity(result, mesh) -> (L,3) W/m^2 leaving each face corner on the side its normal
 points to, from Result.radiosity_at: exact direct light and the final gather at the vertex, with
-the corner's (shading) normal. Corners that share a vertex and a normal share one gather point;
-that point is the vertex moved PULL_EPS ray epsilons (Scene.ray_epsilon; at most half the way)
-towards the centre of the faces that share it, within the tangent plane. A vertex on a crease or on a
-contact line (a wall's corner on the floor, a column's foot) lies on the other surface too; the
-pull takes the point off that surface, to the side the corner belongs to, so its rays neither start
-inside the other surface nor leak under it. Where the point still lies inside another object (most
+the corner's (shading) normal, evaluated just inside the corner's own face (PULL_EPS ray epsilons
+towards its centre): a vertex on a crease or on a contact line (a wall's corner on the floor, a
+floor vertex on a box's edge) lies on the other surface too, and each corner reads the side it
+belongs to, as the corners of a Cycles bake do. Corners that share a vertex and a normal share one
+gather point unless short probe rays show that they see different surroundings. Where the point still lies inside another object (most
 of its rays reach one-sided backs), it is moved further, RETRY of the way, and gathered again.
 
 side_scores(result) -> (F,2,2): for each face and side, the share of the light leaving it that
@@ -21,9 +20,15 @@ import numpy as np
 from .clusters import regions
 from .contacts import side_emission
 from .errors import InvalidScene
+from .sampling import tangent_frames
 
 PULL_EPS = 8.0
 RETRY = (0.25, 0.6)
+#: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
+#: from a corner to its face's centre
+PROBE_DIRECTIONS = np.array([(np.cos(a) * np.sin(e), np.sin(a) * np.sin(e), np.cos(e))
+                             for e in (np.radians(45), np.radians(80)) for a in np.radians([0, 90, 180, 270])])
+PROBE_REACH = 0.25
 
 
 @dataclass
@@ -41,37 +46,62 @@ class CornerMesh:
     poly_face: np.ndarray
     poly_reflectance: np.ndarray = None
     poly_emission: np.ndarray = None
+    corner_target: np.ndarray = None      # (L,3) where each corner's point moves towards (default:
+                                          # its polygon's centre; Blender: its loop triangle's)
 
 
-def gather_points(mesh, eps, flip=False):
+def gather_points(mesh, eps, flip=False, probe=None):
     """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3)) of the unique
     gather points: corner -> keys[corner]; each point's polygon is the one of its corners whose
     centre is nearest; directions point from each gather point towards the centre of its faces
-    (for retries). flip: the back side (normals reversed)."""
+    (for retries). flip: the back side (normals reversed).
+
+    Every corner has its own point, PULL_EPS ray epsilons into its own face (within the tangent
+    plane). Corners that share a vertex and a normal share one gather point, the mean of theirs,
+    unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
+    each point hit) tells them apart: at a contact line a floor corner under the box and one
+    beside it see different things, as the corners of a Cycles bake do."""
     n = -mesh.corner_normal if flip else mesh.corner_normal
-    q = np.round(n * 1e5).astype(np.int64)
-    _, key = np.unique(np.column_stack([mesh.corner_vertex, q]), axis=0, return_inverse=True)
+    pos = mesh.corner_pos
+    target = mesh.poly_centroid[mesh.corner_poly] if mesh.corner_target is None else mesh.corner_target
+    toward = target - pos
+    toward -= np.einsum("ij,ij->i", toward, n)[:, None] * n              # stay in the tangent plane
+    dist = np.linalg.norm(toward, axis=1)
+    step = np.minimum(PULL_EPS * eps, 0.5 * dist)
+    own = pos + (step / np.maximum(dist, 1e-300))[:, None] * toward
+    cols = [mesh.corner_vertex, *np.round(n * 1e5).astype(np.int64).T]
+    if probe is not None:
+        cols.append(probe(own, n, PROBE_REACH * dist))
+    _, key = np.unique(np.column_stack(cols), axis=0, return_inverse=True)
     key = key.ravel()
     G = int(key.max()) + 1 if len(key) else 0
     count = np.bincount(key, minlength=G)[:, None]
 
     def mean(a):
         return np.stack([np.bincount(key, weights=a[:, c], minlength=G) for c in range(3)], axis=1) / count
-    v = mean(mesh.corner_pos)
+    points = mean(own)
     nrm = mean(n)
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
-    toward = mean(mesh.poly_centroid[mesh.corner_poly]) - v
-    toward -= np.einsum("ij,ij->i", toward, nrm)[:, None] * nrm          # stay in the tangent plane
-    dist = np.linalg.norm(toward, axis=1)
-    step = np.minimum(PULL_EPS * eps, 0.5 * dist)
-    direction = toward / np.maximum(dist, 1e-300)[:, None]
-    points = v + step[:, None] * direction
     # the face of each point: among the corners' polygons, the one whose centre is nearest
     c = mesh.poly_centroid[mesh.corner_poly]
     d2 = ((c - points[key]) ** 2).sum(axis=1)
     order = np.lexsort((d2, key))
     first = order[np.searchsorted(key[order], np.arange(G))]
-    return key, points, nrm, mesh.corner_poly[first], direction * dist[:, None]
+    return key, points, nrm, mesh.corner_poly[first], mean(c) - points
+
+
+def probe_signature(rays, points, normals, reach):
+    """(N,) int: a code of what PROBE_DIRECTIONS short rays (length `reach`) from each point see:
+    the element side each one reaches first within reach, -2 for the back of a one-sided face, -1
+    for nothing. Equal codes: the points see the same surroundings."""
+    t, b = tangent_frames(normals)
+    d = (PROBE_DIRECTIONS[None, :, :1] * t[:, None] + PROBE_DIRECTIONS[None, :, 1:2] * b[:, None]
+         + PROBE_DIRECTIONS[None, :, 2:] * normals[:, None])                    # (N,k,3)
+    k = d.shape[1]
+    o = np.repeat(points + rays.eps * normals, k, axis=0)
+    e, s, dist, lost = rays.first_hit(o, d.reshape(-1, 3))
+    code = np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
+    return np.unique(code, axis=0, return_inverse=True)[1].ravel()
 
 
 def corner_radiosity(result, mesh, flip=False, progress=None):
@@ -79,7 +109,9 @@ def corner_radiosity(result, mesh, flip=False, progress=None):
     flip=True), and (L,) bool: False where even the moved points lie inside objects."""
     if len(mesh.corner_vertex) == 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=bool)
-    key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip)
+    rays = result.gatherer().rays
+    key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
+                                            lambda p, nn, reach: probe_signature(rays, p, nn, reach))
     f = mesh.poly_face[poly]
     H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress)
     for frac in RETRY:

@@ -4,7 +4,8 @@
 
 is the irradiance arriving at the front (normal side) of each point straight from the lights:
 - PointLight of radius 0: P / (4 pi) cos / d^2 times one shadow ray; with a radius: the sphere's
-  radiance P / (4 pi^2 r^2) integrated over the cone it subtends, clipped to the hemisphere;
+  radiance P / (4 pi^2 r^2) integrated over the cone it subtends, clipped to the hemisphere (or,
+  sphere=False, over a disc of that radius facing the point: Cycles' "soft falloff" lamp);
 - SunLight: S cos theta times one shadow ray; with an angle: the disc's radiance S / (pi sin^2(a/2))
   over its cone;
 - Emitter (AreaLight and bright emitting surfaces): the exact unoccluded form factor to its polygons
@@ -195,6 +196,8 @@ def _cone_estimate(w, vis, omega, radiance, samples):
 
 
 def _point(light, x, n, o, rays, rng, samples):
+    if light.radius > 0 and not light.sphere:
+        return _disc_lamp(light, x, n, o, rays, rng, samples)
     L = light.position - x               # geometry at the point; shadow rays from the lifted origin
     d = np.sqrt(dot(L, L))
     if light.radius <= 0:
@@ -230,6 +233,32 @@ def _point(light, x, n, o, rays, rng, samples):
     vis[live] = rays.unblocked(oo[live], D[live], t[live] * (1 - 1e-6))
     out[sel], var[sel] = _cone_estimate(w, vis, omega, radiance, samples)
     return out, var, int(live.sum())
+
+
+def _disc_lamp(light, x, n, o, rays, rng, samples):
+    """Cycles' 'soft falloff' lamp: a disc of radius r through the lamp's centre, turned to face the
+    receiving point, of the sphere lamp's radiance P / (4 pi^2 r^2): the same irradiance far from
+    it, no hard cut where a surface passes close to the lamp."""
+    r = light.radius
+    radiance = light.power / (4 * np.pi ** 2 * r * r)
+    facing = x - light.position
+    dist = np.sqrt(dot(facing, facing))
+    axis = facing / np.maximum(dist, 1e-300)[:, None]                  # the disc's normal, towards x
+    rho, phi = concentric_disc(shifted_pattern(len(x), samples, rng))
+    t, b = tangent_frames(axis)
+    y = light.position + r * ((rho * np.cos(phi))[..., None] * t[:, None] + (rho * np.sin(phi))[..., None] * b[:, None])
+    v = y - x[:, None]
+    d2 = dot(v, v)
+    dd = np.sqrt(d2)
+    D = v / np.maximum(dd, 1e-300)[..., None]
+    w = (np.maximum(dot(n[:, None], D), 0.0) * np.maximum(-dot(axis[:, None], D), 0.0) / np.maximum(d2, 1e-300)
+         * light.spot_factor(-D.reshape(-1, 3)).reshape(d2.shape))
+    live = w > 0
+    vis = np.zeros(w.shape)
+    oo = np.broadcast_to(o[:, None], D.shape)
+    vis[live] = rays.unblocked(oo[live], D[live], dd[live] * (1 - 1e-6))
+    h, var = _cone_estimate(w, vis, np.pi * r * r, radiance, samples)
+    return h, var, int(live.sum())
 
 
 def _sun(light, n, o, rays, rng, samples):

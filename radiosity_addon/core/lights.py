@@ -6,6 +6,9 @@ Units (all colours are linear RGB triples):
   intensity (as in Blender/Cycles): it does not concentrate it. With a radius r > 0 the light is a
   uniformly bright sphere of radiance P / (4 pi^2 r^2) (Cycles' sphere lamp): the same irradiance
   where the whole sphere is above the horizon, soft shadows, and the spot mask applied per direction.
+  sphere=False makes it a disc of that radius and radiance turned towards each receiving point
+  (Cycles' "soft falloff", Blender's default): the same far away, softer where surfaces pass
+  close to the lamp.
 - SunLight.irradiance: W/m^2 on a surface facing the sun; direction is the way the light travels.
   With an angle a > 0 (full angular diameter, radians) the sun is a disc of uniform radiance
   S / (pi sin^2(a/2)) (Cycles' sun), which gives S on a facing surface and soft shadows.
@@ -56,13 +59,15 @@ def _length(value, name, light):
 @dataclass
 class PointLight:
     """Point or spot light. spot_angle: full cone angle in radians (None = omnidirectional);
-    spot_blend in [0,1] softens the cone edge as Blender's Spot Blend does."""
+    spot_blend in [0,1] softens the cone edge as Blender's Spot Blend does; radius in metres;
+    sphere: a sphere (True) or a disc facing each receiver (False) when radius > 0."""
     position: np.ndarray
     power: np.ndarray
     spot_direction: np.ndarray = None
     spot_angle: float = None
     spot_blend: float = 0.0
     radius: float = 0.0
+    sphere: bool = True
 
     def __post_init__(self):
         self.position = _vec(self.position, "position", "PointLight")

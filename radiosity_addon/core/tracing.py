@@ -4,6 +4,10 @@ One triangle set holds every element once; the side a ray reaches follows from i
 travelling against the element's normal reaches the front, side 0). Reaching the back (side 1) of a
 one-sided face counts as *lost*: that side neither reflects nor emits.
 
+Every query starts its rays eps (Scene.ray_epsilon) along their direction: a surface that passes
+through the origin itself (a wall's foot lies on the floor, a floor vertex on a box's side) is not
+hit at distance 0 by rays leaving it, as it would be with Embree's ray start at 0.
+
 A one-sided face may be modelled back to back with a copy of itself (same corners, reversed): a
 sheet with two sides. The two copies are hit at the same distance, so a ray would reach either at
 random, often the back of the wrong one; a ray that reaches the back of such a face is given to the
@@ -38,7 +42,8 @@ class ElementRays:
     def first_hit(self, origins, directions):
         """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
         lost: the ray reached the back of a one-sided face."""
-        prim, t = self.tracer.intersect(origins, directions)
+        prim, t = self.tracer.intersect(origins + self.eps * directions, directions)
+        t = t + self.eps
         hit = prim >= 0
         e = np.where(hit, self.owner[np.maximum(prim, 0)], -1)
         side = (dot(directions, self.normal[np.maximum(e, 0)]) > 0).astype(np.int64)
@@ -61,7 +66,12 @@ class ElementRays:
         out = np.zeros(len(origins))
         if ok.any():
             dd = d[ok] / dist[ok, None]
-            out[ok] = ~self.tracer.occluded(origins[ok], dd, dist[ok] * (1 - 1e-6))
+            reach = dist[ok] * (1 - 1e-6) - self.eps
+            far = reach > 0
+            free = np.ones(int(ok.sum()), dtype=bool)
+            if far.any():
+                free[far] = ~self.tracer.occluded(origins[ok][far] + self.eps * dd[far], dd[far], reach[far])
+            out[ok] = free
         return out
 
     def unblocked(self, origins, directions, tfar=None):
@@ -70,7 +80,12 @@ class ElementRays:
             tfar = np.full(len(origins), np.inf)
         if not len(origins):
             return np.zeros(0)
-        return (~self.tracer.occluded(origins, directions, tfar)).astype(np.float64)
+        reach = tfar - self.eps
+        out = np.ones(len(origins))
+        far = reach > 0
+        if far.any():
+            out[far] = ~self.tracer.occluded(origins[far] + self.eps * directions[far], directions[far], reach[far])
+        return out
 
 
 def twins(scene):
