@@ -131,7 +131,8 @@ def load(path, objects=None):
     if objects is not None:
         for key, fn in (("scene_hash", scenes.scene_hash), ("setup_hash", scenes.setup_hash)):
             h = fn(objects)
-            if key in meta and h != meta[key]:
+            accepted = [meta.get(key)] + (meta.get("equivalent_setup_hashes", []) if key == "setup_hash" else [])
+            if key in meta and h not in accepted:
                 raise ValueError(f"{path}: stale reference ({key} {meta[key]}, current scene {h}); "
                                  f"rebuild it with bench/refs.py {meta['scene']}")
     return seeds, weights, meta

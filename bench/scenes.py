@@ -305,22 +305,37 @@ def _start():
 
 
 # ------------------------------------------------------------------ scenes
-def cornell_tessellated(step=0.017):
+def cornell_tessellated(step=0.017, light="front"):
     """The Cornell box of radiosity_addon.core.scenes.cornell_box(), built as scripts/demo_blender.py's
     build_cornell(step) does (one object per group, faces gridded to about `step` m, z up), open at
-    the front; the light quad emits radiance 50 from its front face only (Backfacing mix); black world.
-    Compared objects: every group but the light."""
+    the front; black world. light="front": the light quad emits radiance 50 from its front face only
+    (Backfacing mix); light="plain": a plain Emission 50 (both faces, as Cycles emits). The quad fills
+    the ceiling hole facing -z, so its back faces the empty half-space z > 0.5488 m: inside the box
+    Cycles gives the same values for both (checked by baking, see bench/refs.py's reference meta
+    "equivalent_setup_hashes"). Compared objects: every group but the light."""
+    if light not in ("front", "plain"):
+        raise ValueError("light must be 'front' or 'plain'")
     _start()
     from demo_blender import build_cornell        # scripts/demo_blender.py
     objects, _ = build_cornell(step)
-    light = objects["light"]
-    light.data.materials.clear()
-    light.data.materials.append(front_emission_material("light_front", 50.0))
+    lamp_obj = objects["light"]
+    lamp_obj.data.materials.clear()
+    if light == "front":
+        lamp_obj.data.materials.append(front_emission_material("light_front", 50.0))
+    else:
+        mat, nt = new_material("light_plain")
+        out = nt.nodes.new("ShaderNodeOutputMaterial")
+        em = nt.nodes.new("ShaderNodeEmission")
+        em.inputs["Color"].default_value = (1, 1, 1, 1)
+        em.inputs["Strength"].default_value = 50.0
+        nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
+        lamp_obj.data.materials.append(mat)
     set_world()
     targets = [o for n, o in objects.items() if n != "light"]
-    notes = ["light: Emission 50, front face only (faces -z, into the box)",
-             "floor: the block footprints are covered (pockets read ~0 in Cycles)"]
-    return _describe("cornell", {"step": step}, targets, notes)
+    notes = [f"light: Emission 50, {'front face only (Backfacing mix)' if light == 'front' else 'both faces'}, "
+             "facing -z into the box", "floor: the block footprints are covered (pockets read ~0 in Cycles)"]
+    params = {"step": step} if light == "front" else {"step": step, "light": light}
+    return _describe("cornell", params, targets, notes)
 
 
 def outdoor(apply_modifiers=True):
@@ -497,8 +512,9 @@ def scene_hash(objects):
 
 def setup_hash(objects):
     """sha256 (hex, 16 chars) of what lights the scene: every light (type, power, colour, size, angle,
-    cone, world matrix), the world's Background, and the materials of `objects` (node types and input
-    values). Together with scene_hash it identifies a reference's scene."""
+    cone, world matrix), the world's Background, and the materials (node types and input values) of
+    every mesh object of the scene (`objects` is accepted for symmetry with scene_hash; emitters and
+    occluders that are not compared count too). Together with scene_hash it identifies a scene."""
     import hashlib
     h = hashlib.sha256()
 
@@ -521,7 +537,9 @@ def setup_hash(objects):
         bg = world.node_tree.nodes.get("Background")
         if bg is not None:
             put("world", tuple(bg.inputs["Color"].default_value), bg.inputs["Strength"].default_value)
-    for o in objects:
+    meshes = sorted((o for o in bpy.context.scene.objects if o.type == "MESH"), key=lambda o: o.name)
+    for o in meshes:                          # every mesh: emitters need not be among `objects`
+        put(o.name)
         for mat in o.data.materials:
             if mat is None or mat.node_tree is None:
                 continue
