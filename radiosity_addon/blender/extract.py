@@ -184,8 +184,17 @@ def _socket_value(socket, notes):
     return float(socket.default_value)
 
 
-def _shader(socket, notes, depth=0):
-    """(reflectance RGB, emitted radiance RGB W/(m^2 sr)) of the shader linked to `socket`."""
+def _backfacing(socket):
+    """True when `socket` is driven straight by a Geometry node's Backfacing output."""
+    if not socket.is_linked:
+        return False
+    link = socket.links[0]
+    return link.from_node.type == "NEW_GEOMETRY" and link.from_socket.name == "Backfacing"
+
+
+def _shader(socket, notes, depth=0, back=False):
+    """(reflectance RGB, emitted radiance RGB W/(m^2 sr)) of the shader linked to `socket`, seen
+    from the front of a face or, back=True, from its back (a Mix Shader on Geometry > Backfacing)."""
     zero = np.zeros(3)
     if not socket.is_linked or depth > 16:
         return zero, zero
@@ -201,20 +210,29 @@ def _shader(socket, notes, depth=0):
     if node.type == "EMISSION":
         return zero, _socket_color(inp["Color"], notes) * _socket_value(inp["Strength"], notes)
     if node.type == "ADD_SHADER":
-        (r1, e1), (r2, e2) = _shader(inp[0], notes, depth + 1), _shader(inp[1], notes, depth + 1)
-        return r1 + r2, e1 + e2
+        a, b = _shader(inp[0], notes, depth + 1, back), _shader(inp[1], notes, depth + 1, back)
+        if a is None or b is None:
+            return None
+        return a[0] + b[0], a[1] + b[1]
     if node.type == "MIX_SHADER":
-        t = 0.5 if inp[0].is_linked else float(inp[0].default_value)
-        if inp[0].is_linked:
-            notes.add("a Mix Shader factor is driven by a node: 0.5 is used")
-        (r1, e1), (r2, e2) = _shader(inp[1], notes, depth + 1), _shader(inp[2], notes, depth + 1)
-        return (1 - t) * r1 + t * r2, (1 - t) * e1 + t * e2
+        if _backfacing(inp[0]):
+            t = 1.0 if back else 0.0
+        else:
+            t = 0.5 if inp[0].is_linked else float(inp[0].default_value)
+            if inp[0].is_linked:
+                notes.add("a Mix Shader factor is driven by a node: 0.5 is used")
+        a, b = _shader(inp[1], notes, depth + 1, back), _shader(inp[2], notes, depth + 1, back)
+        if a is None or b is None:
+            return None
+        return (1 - t) * a[0] + t * b[0], (1 - t) * a[1] + t * b[1]
     notes.add(f"shader '{node.name}' ({node.type}) is not understood: its viewport colour is used")
     return None
 
 
-def material_properties(mat, notes):
-    """(reflectance, exitance W/m^2) of a material; `notes` collects approximations made."""
+def material_properties(mat, notes, back=False):
+    """(reflectance, exitance W/m^2) of a material on the front of a face (back=True: its back,
+    which differs where the material mixes on Geometry > Backfacing); `notes` collects the
+    approximations made."""
     if mat is None:
         return np.array(DEFAULT_REFLECTANCE), np.zeros(3)
     tree = node_tree(mat)
@@ -222,7 +240,7 @@ def material_properties(mat, notes):
     if tree is not None:
         outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
         out = next((n for n in outputs if n.is_active_output), outputs[0] if outputs else None)
-    found = _shader(out.inputs["Surface"], notes) if out is not None else None
+    found = _shader(out.inputs["Surface"], notes, back=back) if out is not None else None
     if found is None:
         return np.array(mat.diffuse_color[:3], dtype=np.float64), np.zeros(3)
     rho, radiance = found
@@ -403,6 +421,7 @@ class _Builder:
         self.two_sided, self.notes, self.reports, self.duplicate = two_sided, notes, reports, duplicate
         self.parts, self.verts, self.faces, self.rho, self.emit, self.face_poly, self.face_side = \
             [], [], [], [], [], [], []
+        self.rho_back, self.emit_back = [], []
         self.n_verts = self.n_polys = 0
         self.one_sided_area = 0.0
 
@@ -417,6 +436,7 @@ class _Builder:
                                            and len(mesh.loops) == len(obj.data.loops))
             slots = [s.material for s in ob_eval.material_slots]
             mat_props = [material_properties(m, self.notes) for m in slots] or [material_properties(None, self.notes)]
+            back_props = [material_properties(m, self.notes, back=True) for m in slots] or mat_props
             images = [base_color_image(m) for m in slots]
             uv = None
             if any(images) and mesh.uv_layers.active is not None:
@@ -446,6 +466,8 @@ class _Builder:
         mats = np.clip(mat_idx, 0, len(mat_props) - 1)
         r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
         e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
+        rb_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in back_props])
+        eb_obj = np.array([np.maximum(e, 0.0) for _, e in back_props])
         if any((r >= 1).any() for r, _ in mat_props):
             self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
         r_poly = r_obj[mats]
@@ -471,10 +493,15 @@ class _Builder:
             part.original = _original_corners(obj, r_obj, e_obj)
         gpoly = gpoly + self.n_polys
         self.verts.append(co)
+        # the back side: the material seen from behind, where it differs (Backfacing mixes)
+        rb_poly = np.where((rb_obj != r_obj).any(axis=1)[mats][:, None], rb_obj[mats], r_poly)
         for side in ((0, 1) if self.duplicate and self.two_sided else (0,)):
             self.faces.extend(p if side == 0 else p[::-1] for p in polys)
-            self.rho.append(r_poly[gpoly - self.n_polys])
-            self.emit.append(e_obj[mats_f])
+            self.rho.append((r_poly if side == 0 else rb_poly)[gpoly - self.n_polys])
+            self.emit.append((e_obj if side == 0 else eb_obj)[mats_f])
+            if side == 0:
+                self.rho_back.append(rb_poly[gpoly - self.n_polys])
+                self.emit_back.append(eb_obj[mats_f])
             self.face_poly.append(gpoly)
             self.face_side.append(np.full(len(gpoly), side))
         self.one_sided_area += float(area[ok].sum())
@@ -533,8 +560,10 @@ def extract(context, targets, two_sided=True, depsgraph=None, duplicate_sides=Fa
     sky = world_sky(context.scene.world, notes)
     if sky is not None:
         lights.append(sky)
+    native = two_sided and not duplicate_sides
     scene = Scene(np.concatenate(b.verts), b.faces, np.concatenate(b.rho), np.concatenate(b.emit), lights,
-                  two_sided=two_sided and not duplicate_sides)
+                  two_sided=native, back_reflectance=np.concatenate(b.rho_back) if native else None,
+                  back_emission=np.concatenate(b.emit_back) if native else None)
     reports.extend(sorted(notes))
     target_parts = [p for p in b.parts if p.obj is not None and p.obj in targets]
     return Extracted(scene, b.parts, target_parts, np.concatenate(b.face_poly), np.concatenate(b.face_side),

@@ -20,17 +20,18 @@ import warnings
 import numpy as np
 
 from .clusters import PatchSet, cluster, face_side_means, single
-from .contacts import Contacts, side_emission
+from .contacts import Contacts
 from .direct import hemisphere_probe, patch_direct
 from .elements import make_elements
 from .errors import InvalidScene, RadiosityWarning
 from .formfactors import METHODS, NEEDS_RAYS, compute_transport
 from .formfactors.clustered import clustered_form_factors
-from .gather import Gather
-from .lighting import bright_emitters, exact_light_columns
+from .gather import Gather, NearRadiosity
+from .lighting import bright_emitters, bright_for_gather, exact_light_columns
 from .lights import Sky
 from .patches import auto_patch_size, count_patches, subdivide
 from .progress import Progress
+from .refine import light_signature
 from .rays import backend_available, make_tracer
 from .sampling import stratified_points
 from .scene import Scene
@@ -115,10 +116,26 @@ class Result:
             lay = self.layout
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
             emitters, _ = bright_emitters(self.scene, self.elements, lay)
+            emitters = bright_for_gather(emitters, lay, self.radiosity)
+            near = NearRadiosity(self.scene, self.elements, lay, side_b,
+                                 [l for l in self.scene.lights if not isinstance(l, Sky)], emitters,
+                                 self._direct_without_sky(emitters), ctx["rays"])
             self._gather = Gather(self.scene, self.elements, ctx["rays"], ctx["contacts"], side_b,
                                   self.scene.lights, emitters, ctx["gather_rays"], ctx["gather_light_samples"],
-                                  ctx["gather_error"])
+                                  ctx["gather_error"], near=near)
         return self._gather
+
+    def _direct_without_sky(self, emitters):
+        """(P,3) W/m^2 each patch received from lights and small emitters in the solve (no sky)."""
+        D = self.direct_irradiance.copy()
+        escaped = self._context.get("escaped")
+        for light in self.scene.lights:
+            if isinstance(light, Sky) and escaped is not None:
+                D -= (np.pi * escaped)[:, None] * light.radiance[None]
+        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
+        if cols.size:
+            D += self.transport.F[:, cols].astype(np.float64) @ self.emission[cols]
+        return np.maximum(D, 0.0)
 
     def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None):
         """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
@@ -139,7 +156,8 @@ class Result:
             raise InvalidScene("radiosity_at needs the face of every point (a face index >= 0)")
         H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress)
         side = (np.einsum("ij,ij->i", n, self.scene.face_normal[f]) < 0)
-        B = side_emission(self.scene, f, side.astype(np.int64)) + self.scene.reflectance[f] * H
+        side = side.astype(np.int64)
+        B = self.scene.side_emission(f, side) + self.scene.side_reflectance(f, side) * H
         return (B, valid) if return_valid else B
 
     def relight(self, emission=None, lights=None, reflectance=None, solver=None, tolerance=None,
@@ -148,10 +166,13 @@ class Result:
 
         Arguments left as None keep this result's values."""
         scene = self.scene
+        keep_back = reflectance is None and emission is None
         new_scene = Scene(scene.vertices, scene.faces,
                           scene.reflectance if reflectance is None else reflectance,
                           scene.emission if emission is None else emission,
-                          scene.lights if lights is None else lights, two_sided=scene.two_sided)
+                          scene.lights if lights is None else lights, two_sided=scene.two_sided,
+                          back_reflectance=scene.back_reflectance if keep_back else None,
+                          back_emission=scene.back_emission if keep_back else None)
         ctx = dict(self._context)
         if solver is not None:
             ctx["solver"] = solver
@@ -191,8 +212,8 @@ def _relayout(scene, elements, layout):
     mp = lay.member_patch
     f = elements.face[e]
     P = len(lay)
-    for name, per_face in (("reflectance", scene.reflectance), ("emission", scene.emission)):
-        v = np.stack([np.bincount(mp, weights=a * per_face[f, c], minlength=P) for c in range(3)], axis=1)
+    for name, per_side in (("reflectance", scene.side_reflectance(f, s)), ("emission", scene.side_emission(f, s))):
+        v = np.stack([np.bincount(mp, weights=a * per_side[:, c], minlength=P) for c in range(3)], axis=1)
         setattr(lay, name, v / lay.area[:, None])
     return lay
 
@@ -239,7 +260,8 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     if clustered:
         check_elements(count_patches(scene, patch_size), opts["max_memory"])   # bounds make_elements' count
         elements = make_elements(scene, patch_size)
-        layout = cluster(scene, elements, patch_size)
+        rays = ElementRays(scene, elements, opts["ray_backend"])
+        layout = cluster(scene, elements, patch_size, light_signature(scene, elements, rays, patch_size, seed))
         patches = layout
         need = check_memory(len(layout), solver, opts["max_memory"])
     else:
@@ -256,7 +278,9 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
                max_iterations=opts["max_iterations"], ray_backend=opts["ray_backend"], preview=opts["preview"],
                gather_rays=opts["gather_rays"], gather_light_samples=opts["gather_light_samples"],
                gather_error=opts["gather_error"])
-    if backend_available(opts["ray_backend"]):         # only "analytic" without lights does without
+    if clustered:
+        ctx["rays"], ctx["contacts"] = rays, Contacts(scene, CONTACT_EPS * eps)
+    elif backend_available(opts["ray_backend"]):         # only "analytic" without lights does without
         _ensure_rays(scene, elements, ctx)
     rays, contacts = ctx["rays"], ctx["contacts"]
     timings["ray_scene"] = time.perf_counter() - t

@@ -9,7 +9,9 @@ tessellation:
 - faces smaller than `size` are grouped with their neighbours: same connected mesh region (faces
   sharing vertices), same side, same cell of a 3-D grid of `size`, normals within the same of 26
   direction cones (about 45 degrees), same emitting or not, similar reflectance (within 0.05). A
-  tessellated wall becomes patches of about size x size; a small sphere about 26 patches.
+  tessellated wall becomes patches of about size x size; a small sphere about 26 patches;
+- with a light signature (refine.light_signature), only sides that receive about the same direct
+  light and are about as enclosed share a patch: patches split along shadows and contacts.
 single() makes every front element side its own patch (what the pairwise form factors need).
 
 Patch quantities are area-weighted over the patch's sides: area (m^2), centroid, normal (unit, the
@@ -112,8 +114,8 @@ def _build(scene, elements, sides, key):
     normal = wsum(nrm)
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
     f = elements.face[e]
-    rho = wsum(scene.reflectance[f]) / area[:, None]
-    emit = wsum(scene.emission[f]) / area[:, None]
+    rho = wsum(scene.side_reflectance(f, s)) / area[:, None]
+    emit = wsum(scene.side_emission(f, s)) / area[:, None]
     big = np.lexsort((-a, patch))                       # largest member first within each patch
     lead = big[np.searchsorted(patch[big], np.arange(P))]
     return PatchSet(side_patch=side_patch, members=sides, first=first, area=area, centroid=centroid,
@@ -136,14 +138,17 @@ def single(scene, elements):
     return _build(scene, elements, sides, np.arange(len(sides))[:, None])
 
 
-def cluster(scene, elements, size):
-    """Group element sides into patches of about `size` metres (see the module docstring)."""
+def cluster(scene, elements, size, signature=None):
+    """Group element sides into patches of about `size` metres (see the module docstring).
+    signature: (E,2) ints (refine.light_signature): only sides with equal ones share a patch."""
     sides = existing_sides(scene, elements)
     e, s = sides[:, 0], sides[:, 1]
     f = elements.face[e]
     pieces = np.bincount(elements.face, minlength=scene.n_faces)
     big = pieces[f] > 1
-    key = np.zeros((len(sides), 8), dtype=np.int64)
+    key = np.zeros((len(sides), 9), dtype=np.int64)
+    if signature is not None:
+        key[:, 8] = signature[e, s]
     # faces cut into several elements: a grid in the face's own plane
     t, b = plane_basis(scene.face_normal)
     uv = np.stack([np.einsum("ij,ij->i", elements.centroid, t[elements.face]),
@@ -158,8 +163,8 @@ def cluster(scene, elements, size):
     cell3 = np.floor(elements.centroid[e] / size + GRID_OFFSET).astype(np.int64)
     nrm = side_normals(elements)[e, s]
     cone = (nrm @ _DIRECTIONS.T).argmax(axis=1)
-    emits = scene.emission[f].any(axis=1)
-    rho = np.round(scene.reflectance[f] / RHO_BIN).astype(np.int64)
+    emits = scene.side_emission(f, s).any(axis=1)
+    rho = np.round(scene.side_reflectance(f, s) / RHO_BIN).astype(np.int64)
     key[:, 0] = np.where(big, 1, 0)
     key[:, 1] = s
     key[big, 2] = f[big]

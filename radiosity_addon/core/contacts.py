@@ -260,18 +260,13 @@ def _same_polygon(p, q, tol):
     return bool((d.min(axis=1) <= tol).all() and (d.min(axis=0) <= tol).all())
 
 
-def side_emission(scene, faces, sides):
-    """(N,3) exitance of face sides: the face's emission, on the back only for two-sided faces."""
-    return np.where(((sides == 1) & ~scene.two_sided[faces])[:, None], 0.0, scene.emission[faces])
-
-
 def pocket_irradiance(scene, faces, sides, partner_faces, partner_sides):
     """Irradiance (N,3) W/m^2 at points of (faces, sides) touching (partner_faces, partner_sides):
     the two sides form a pocket of two parallel plates at zero distance, which see only each other,
     so H_a = B_b = (E_b + rho_b E_a) / (1 - rho_a rho_b) (references.md, infinite plates). Dark in
     an ordinary scene; E / (1 - rho) in a furnace."""
-    Ea, Eb = side_emission(scene, faces, sides), side_emission(scene, partner_faces, partner_sides)
-    ra, rb = scene.reflectance[faces], scene.reflectance[partner_faces]
+    Ea, Eb = scene.side_emission(faces, sides), scene.side_emission(partner_faces, partner_sides)
+    ra, rb = scene.side_reflectance(faces, sides), scene.side_reflectance(partner_faces, partner_sides)
     return (Eb + rb * Ea) / (1.0 - ra * rb)
 
 

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .clusters import regions
-from .contacts import side_emission
 from .errors import InvalidScene
 from .sampling import tangent_frames
 
@@ -129,7 +128,7 @@ def corner_radiosity(result, mesh, flip=False, progress=None):
     known = f >= 0
     side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
     B = np.zeros_like(H)
-    B[known] = side_emission(scene, f[known], side[known]) + scene.reflectance[f[known]] * H[known]
+    B[known] = scene.side_emission(f[known], side[known]) + scene.side_reflectance(f[known], side[known]) * H[known]
     if (~known).any():
         if mesh.poly_reflectance is None:
             raise InvalidScene("CornerMesh: polygons without a core face need poly_reflectance and poly_emission")

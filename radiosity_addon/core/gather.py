@@ -35,12 +35,16 @@ from .formfactors.clustered import BURIED
 from .formfactors.kernel import point_to_polygon
 from .lighting import LUMINANCE, light_irradiance, shifted_pattern, visible_ratio
 from .lights import Sky
-from .sampling import clipped_quad_points, cosine_directions, to_world
+from .sampling import clipped_quad_points, cosine_directions, quad_points, to_world
 from .spatial import SphereIndex
 from .tracing import dot
 
 NEAR_FACTOR = 3.0
 NEAR_SAMPLES = 8
+#: a near side read by at least this many gather rays takes its radiosity where they hit it
+#: (NearRadiosity): the surfaces next to a crease or a contact, which fill much of the hemisphere
+MIN_HITS = 4
+MAX_READS = 8
 BLOCK = 1024          # points per batch at the first pass
 #: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
 #: are gathered again with 4x the rays and light samples, up to MAX_RAYS. The estimate treats the
@@ -55,15 +59,18 @@ class Gather:
     emitters: lighting.Emitter groups of small emitting element sides (their `sides` set)."""
 
     def __init__(self, scene, elements, rays, contacts, side_radiosity, lights, emitters,
-                 gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS):
+                 gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS, near=None):
         self.scene, self.elements, self.rays, self.contacts = scene, elements, rays, contacts
         self.side_radiosity = side_radiosity
+        self.near_radiosity = near          # NearRadiosity, or None: near elements read side_radiosity
         self.lights = [l for l in lights if not isinstance(l, Sky)]
         sky = [l for l in lights if isinstance(l, Sky)]
         self.sky = sky[0].radiance if sky else None
-        self.emitters = emitters
+        # each emitter as one convex polygon where it tiles one (a tessellated lamp), with its sides'
+        # mean radiosity: the same form factor for a fraction of the work
+        self.emitters = [em.merged(side_radiosity[em.sides[:, 0], em.sides[:, 1]]) for em in emitters]
         self.emitting_side = np.zeros((len(elements), 2), dtype=bool)
-        for em in emitters:
+        for em, _ in self.emitters:
             self.emitting_side[em.sides[:, 0], em.sides[:, 1]] = True
         self.gather_rays, self.light_samples = int(gather_rays), int(light_samples)
         self.target_error, self.max_rays = float(target_error), int(max_rays)
@@ -146,7 +153,7 @@ class Gather:
         o = xf + self.rays.eps * lift[free]
         d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
         K = d.shape[1]
-        he, hs, _, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3))
+        he, hs, tt, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3))
         cast += he.size
         q = np.repeat(np.arange(free.size), K)
         e = np.maximum(he, 0)
@@ -168,7 +175,8 @@ class Gather:
         n_far = np.bincount(q[counted], minlength=free.size)
         s1 = np.bincount(q[counted], weights=lum[counted], minlength=free.size)
         s2 = np.bincount(q[counted], weights=lum[counted] ** 2, minlength=free.size)
-        Hf = np.stack([np.bincount(q[counted], weights=value[counted, c], minlength=free.size) for c in range(3)], 1)
+        Hf = np.stack([np.bincount(q[counted], weights=value[counted, c], minlength=free.size) for c in range(3)],
+                      1).astype(np.float64)
         Hf /= np.maximum(n_far, 1)[:, None]
         valid[free] = np.bincount(q[hl], minlength=free.size) <= BURIED * K
         # near elements: exact form factor x visible fraction x radiosity. The other rays estimate
@@ -180,17 +188,20 @@ class Gather:
         L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
         Hn = np.zeros((free.size, 3))
         if len(key):
-            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays)
+            seen_B, c = self._near_radiosity(code, ray_code, near, np.repeat(o, K, axis=0), d.reshape(-1, 3), tt, he,
+                                             hs, rng)
+            cast += c
+            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B)
             var_l += v
             cast += c
-        for em in self.emitters:
+        for em, values in self.emitters:
             Fk = em.form_factors(xf, nf)
             live = np.flatnonzero(Fk.sum(axis=1) > 0)
             if live.size:
                 frac, fvar, c = em.visible_fraction(xf[live], nf[live], o[live], self.rays, rng, L,
                                                     self.rays.eps)
                 cast += c
-                h0 = Fk[live] @ self.side_radiosity[em.sides[:, 0], em.sides[:, 1]]
+                h0 = Fk[live] @ values
                 Hn[live] += h0 * frac[:, None]
                 var_l[live] += fvar * (h0 @ LUMINANCE) ** 2
                 near_share[live] += Fk[live].sum(axis=1) * frac
@@ -207,18 +218,22 @@ class Gather:
 
     def _near_sides(self, x):
         """Sorted codes point * 2E + element * 2 + side of the element sides near each point (the
-        element's centroid within NEAR_FACTOR diameters) that face it and are not small emitters."""
+        element's centroid within NEAR_FACTOR diameters) that face it, not edge-on, and are not small
+        emitters."""
         el = self.elements
         q, e = self.near_index.within(x)
-        front = dot(x[q] - el.centroid[e], el.normal[e]) > 0
-        s = np.where(front, 0, 1)
-        ok = (front | self.has_back[e]) & ~self.emitting_side[e, s]
+        h = dot(x[q] - el.centroid[e], el.normal[e])
+        s = np.where(h > 0, 0, 1)
+        # a point in (or within eps of) an element's plane does not see it: it lies on it, or on
+        # a surface touching it (contacts cover that)
+        ok = (np.abs(h) > 0.5 * self.rays.eps) & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
         return np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
 
-    def _near(self, x, n, o, key, rng, samples):
+    def _near(self, x, n, o, key, rng, samples, seen_B=None):
         """Exact form factor x visible fraction x radiosity of the near element sides `key` (m,3) =
-        (point, element, side). Returns (H (N,3), near share (N,), variance (N,) of its luminance
-        from the visibility samples, rays cast)."""
+        (point, element, side); seen_B: (mean radiosity (m,3), its variance (m,), measured (m,)) where
+        the gather's rays saw each side (_near_radiosity). Returns (H (N,3), near share (N,), variance
+        (N,) of its luminance from the sampling, rays cast)."""
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
         corners = el.corners[e]
@@ -227,12 +242,80 @@ class Gather:
         pn = self.side_normal[e, s]
         F = point_to_polygon(x[q], n[q], corners, pn)
         y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng))
-        frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, np.broadcast_to(pn[:, None], y.shape), self.rays,
-                                         self.rays.eps)
+        ny = np.broadcast_to(pn[:, None], y.shape)
+        frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, ny, self.rays, self.rays.eps)
         seen = F * frac
         B = self.side_radiosity[e, s]
+        var_b = np.zeros(len(key))
+        if seen_B is not None:      # the radiosity where the rays saw these sides (where measured)
+            mean_B, var_mean, ok = seen_B
+            B = np.where(ok[:, None], mean_B, B)
+            var_b = np.where(ok, var_mean, 0.0)
         contrib = seen[:, None] * B
         H = np.stack([np.bincount(q, weights=contrib[:, c], minlength=len(x)) for c in range(3)], axis=1)
-        var = np.bincount(q, weights=fvar * (F * (B @ LUMINANCE)) ** 2, minlength=len(x))
+        var = np.bincount(q, weights=fvar * (F * (B @ LUMINANCE)) ** 2 + var_b * seen ** 2, minlength=len(x))
         return H, np.bincount(q, weights=seen, minlength=len(x)), var, cast
 
+    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng):
+        """For each near side (sorted `code`), the mean radiosity at the points where the gather's
+        rays hit it (NearRadiosity: the patch's value corrected by the direct light there), its
+        variance as an estimate of the side's kernel-weighted radiosity (the rays are cosine-
+        distributed, so their hit points sample the side as the form factor weighs it), and
+        whether at least MIN_HITS rays measured it. Returns ((mean, variance, measured), rays)."""
+        if self.near_radiosity is None or not near.any():
+            return None, 0
+        k = np.flatnonzero(near)
+        slot = np.searchsorted(code, ray_code[k])
+        hits = np.bincount(slot, minlength=len(code))
+        # only sides that enough rays saw, and at most MAX_READS of their rays (in random order)
+        k = k[hits[slot] >= MIN_HITS]
+        if not k.size:
+            return None, 0
+        k = k[rng.permutation(k.size)]
+        slot = np.searchsorted(code, ray_code[k])
+        order = np.argsort(slot, kind="stable")
+        k, slot = k[order], slot[order]
+        rank = np.arange(k.size) - np.searchsorted(slot, slot)
+        k = k[rank < MAX_READS]
+        y = o[k] + t[k, None] * d[k]
+        By, cast = self.near_radiosity.at(he[k], hs[k], y, rng)
+        slot = np.searchsorted(code, ray_code[k])
+        n = np.bincount(slot, minlength=len(code))
+        s1 = np.stack([np.bincount(slot, weights=By[:, c], minlength=len(code)) for c in range(3)], axis=1)
+        lum = By @ LUMINANCE
+        s2 = np.bincount(slot, weights=lum * lum, minlength=len(code))
+        mean = s1 / np.maximum(n, 1)[:, None]
+        m_lum = mean @ LUMINANCE
+        var = np.maximum(s2 / np.maximum(n, 1) - m_lum * m_lum, 0.0) / np.maximum(n, 1)
+        return (mean, var, n >= MIN_HITS), cast
+
+
+
+class NearRadiosity:
+    """The radiosity across an element side, for the near field: its patch's radiosity plus the
+    change of its direct light from the patch's mean, B(y) = B_patch + rho (D(y) - D_patch), with D
+    the irradiance from lights and small emitters (not the sky) computed at the points y. Next to a
+    crease or a contact the light changes within a patch (a floor beside a box is lit up to the
+    box, part of its patch lies under it); a corner there sees that floor at zero distance and
+    must read it where it is (Gather._near_radiosity: at the points its rays hit).
+    direct_patch (P,3): the same light averaged over each patch in the solve."""
+
+    def __init__(self, scene, elements, layout, side_radiosity, lights, emitters, direct_patch, rays, samples=4):
+        self.scene, self.elements, self.layout = scene, elements, layout
+        self.side_radiosity = side_radiosity
+        self.lights, self.rays, self.samples = lights, rays, samples
+        self.emitters = [em.merged()[0] for em in emitters]
+        self.direct_patch = direct_patch
+        self.normal = side_normals(elements)
+
+    def at(self, e, s, y, rng):
+        """(radiosity (m,3) at the points y (m,3) of element sides (e, s) (m,), rays cast)."""
+        if not (self.lights or self.emitters):
+            return self.side_radiosity[e, s].copy(), 0
+        n = self.normal[e, s]
+        D, _, cast = light_irradiance(y, n, y + self.rays.eps * n, self.lights, self.emitters, self.rays,
+                                      rng, self.samples)
+        p = self.layout.side_patch[e, s]
+        rho = self.scene.side_reflectance(self.elements.face[e], s)
+        Dp = np.where((p >= 0)[:, None], self.direct_patch[np.maximum(p, 0)], 0.0)
+        return np.maximum(self.side_radiosity[e, s] + rho * (D - Dp), 0.0), cast

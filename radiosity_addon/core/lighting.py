@@ -101,6 +101,39 @@ class Emitter:
         self.area = float(a.sum())
         self._cum = np.cumsum(a) / a.sum()
 
+    def merged(self, values=None):
+        """One convex polygon for the whole emitter when its polygons tile a convex region of one
+        plane (a tessellated lamp): the same form factor for a fraction of the work. values (k,3):
+        per-polygon quantities to average into one (default: the exitance). Returns (emitter,
+        values (k',3)); itself when the polygons do not form one convex region."""
+        values = self.exitance if values is None else values
+        n0 = self.normals[0]
+        P = self.polygons.reshape(-1, 3)
+        if len(self.polygons) == 1 or not (self.normals @ n0 > 1 - 1e-9).all():
+            return self, values
+        span = float(np.ptp(P, axis=0).max())
+        if np.abs((P - P[0]) @ n0).max() > 1e-7 * span:
+            return self, values
+        t, b = tangent_frames(n0[None])
+        uv = np.stack([P @ t[0], P @ b[0]], axis=1)
+        hull = _convex_hull(uv)
+        hull_area = 0.5 * abs(np.sum(uv[hull, 0] * np.roll(uv[hull, 1], -1) - np.roll(uv[hull, 0], -1) * uv[hull, 1]))
+        if abs(hull_area - self.area) > 1e-6 * self.area:
+            return self, values
+        w = self._polygon_areas()
+        mean = (values * w[:, None]).sum(axis=0) / w.sum()
+        corners = P[hull]
+        if np.cross(corners[1] - corners[0], corners[2] - corners[0]) @ n0 < 0:
+            corners = corners[::-1]
+        em = Emitter(corners[None], n0[None], ((self.exitance * w[:, None]).sum(axis=0) / w.sum())[None],
+                     sides=self.sides)
+        return em, mean[None]
+
+    def _polygon_areas(self):
+        P = self.polygons
+        nv = np.cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
+        return 0.5 * np.einsum("kj,kj->k", nv, self.normals)
+
     @classmethod
     def from_area_light(cls, light):
         return cls(light.corners[None], light.normal[None], light.exitance[None])
@@ -280,6 +313,13 @@ def _sun(light, n, o, rays, rng, samples):
     oo = np.broadcast_to(o[:, None], D.shape)
     vis[live] = rays.unblocked(oo[live], D[live])
     out, var = _cone_estimate(w, vis, omega, radiance, samples)
+    # where the whole disc is above the horizon its unoccluded irradiance is exactly S cos: scale
+    # by the visible share of the samples' weight (a ratio estimator, exact when nothing is in the way)
+    cos = n @ to_sun
+    above = cos > np.sin(h)
+    if above.any():
+        frac = (w * vis)[above].sum(axis=1) / np.maximum(w[above].sum(axis=1), 1e-300)
+        out[above] = (cos[above] * frac)[:, None] * light.irradiance[None]
     return out, var, int(live.sum())
 
 
@@ -329,6 +369,20 @@ def bright_emitters(scene, elements, patches):
     return emitters, is_light
 
 
+#: the gather computes an emitter's light exactly (rather than reading it with its rays and near
+#: field, like any other surface) when it is this many times brighter than the scene's mean
+BRIGHT = 4.0
+
+
+def bright_for_gather(emitters, patches, radiosity):
+    """The emitters much brighter than the scene's mean radiosity (BRIGHT): a lamp, not a furnace's
+    walls. Only they are worth their exact form factors and shadow rays at every gathered point;
+    dim emitters are seen by the rays as exactly as every other surface."""
+    lum = radiosity @ LUMINANCE
+    mean = float((lum * patches.area).sum() / max(patches.area.sum(), 1e-300))
+    return [em for em in emitters if (em.exitance @ LUMINANCE).max() > BRIGHT * mean]
+
+
 def exact_light_columns(F, area, emitters, points, normals, valid, rays, rng, samples=16, points_per_patch=16):
     """In place: replace F's columns of small-emitter patches by exact form factors (point-to-polygon
     kernel times visible fraction, averaged over up to `points_per_patch` of each receiver's valid
@@ -360,3 +414,27 @@ def exact_light_columns(F, area, emitters, points, normals, valid, rays, rng, sa
         F[:, cols] = exact.astype(np.float32)
         F[cols, :] = (exact * A[:, None] / A[cols][None]).T.astype(np.float32)
     return cast
+
+
+def _convex_hull(p):
+    """Indices of the 2-D convex hull of points p (n,2), counter-clockwise (monotone chain)."""
+    order = np.lexsort((p[:, 1], p[:, 0]))
+    pts = p[order]
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = (np.abs(np.diff(pts, axis=0)) > 1e-12 * (np.ptp(p) + 1e-300)).any(axis=1)
+    pts, order = pts[keep], order[keep]
+
+    def half(idx):
+        out = []
+        for i in idx:              # a Python loop over hull candidates: a few hundred points at most
+            while len(out) >= 2:
+                a, b = pts[out[-2]], pts[out[-1]]
+                if (b[0] - a[0]) * (pts[i][1] - a[1]) - (b[1] - a[1]) * (pts[i][0] - a[0]) <= 0:
+                    out.pop()
+                else:
+                    break
+            out.append(i)
+        return out
+    lower = half(range(len(pts)))
+    upper = half(range(len(pts) - 1, -1, -1))
+    return order[np.array(lower[:-1] + upper[:-1])]

@@ -11,9 +11,10 @@ Units and conventions
 - lights: PointLight / SunLight / AreaLight / Sky objects (see lights.py); their direct light is
   computed at the receiving patches and then reflected like any other energy.
 - two_sided: (F,) bool (or one bool for all faces). A two-sided face receives, reflects and emits on
-  both sides, with the same reflectance and emission on each (as Cycles shades every face); its back
-  is its own surface, not a second, coincident face. Only the clustered ("montecarlo"/"auto") path
-  supports it; the pairwise methods need one-sided faces.
+  both sides (as Cycles shades every face); its back is its own surface, not a second, coincident
+  face. back_reflectance / back_emission ((F,3), default: the front's) are its back side's (a
+  Blender material mixing on Backfacing, e.g. a one-sided light). Only the clustered
+  ("montecarlo"/"auto") path supports two-sided faces; the pairwise methods need one-sided ones.
 """
 import warnings
 
@@ -42,19 +43,24 @@ class Scene:
     listed in face_convex), scale: bounding-box diagonal in metres.
     """
 
-    def __init__(self, vertices, faces, reflectance, emission, lights=(), two_sided=False):
+    def __init__(self, vertices, faces, reflectance, emission, lights=(), two_sided=False, back_reflectance=None,
+                 back_emission=None):
         self.vertices = _as_vertices(vertices)
         self.faces = _as_faces(faces, len(self.vertices))
         nf = len(self.faces)
         self.reflectance = _per_face(reflectance, nf, "reflectance")
         self.emission = _per_face(emission, nf, "emission")
         self.two_sided = _per_face_flag(two_sided, nf, "two_sided")
-        bad = np.flatnonzero((self.reflectance >= 1.0).any(axis=1))
+        self.back_reflectance = self.reflectance if back_reflectance is None else \
+            _per_face(back_reflectance, nf, "back_reflectance")
+        self.back_emission = self.emission if back_emission is None else _per_face(back_emission, nf, "back_emission")
+        bad = np.flatnonzero((np.maximum(self.reflectance, self.back_reflectance) >= 1.0).any(axis=1))
         if bad.size:
             raise InvalidScene(
                 f"reflectance must be below 1 (face {bad[0]} has {self.reflectance[bad[0]].tolist()}): "
                 "a surface that reflects all light makes the radiosity system singular; use at most 0.999")
-        for name, arr in (("reflectance", self.reflectance), ("emission", self.emission)):
+        for name, arr in (("reflectance", self.reflectance), ("emission", self.emission),
+                          ("back_reflectance", self.back_reflectance), ("back_emission", self.back_emission)):
             neg = np.flatnonzero((arr < 0).any(axis=1))
             if neg.size:
                 raise InvalidScene(f"{name} must be >= 0 (face {neg[0]} has {arr[neg[0]].tolist()})")
@@ -119,7 +125,17 @@ class Scene:
         return 1e-5 * self.scale + 2e-6 * float(np.abs(self.vertices).max())
 
     def has_light(self):
-        return bool(self.emission.any() or any(light.is_nonzero() for light in self.lights))
+        return bool(self.emission.any() or (self.two_sided[:, None] & (self.back_emission > 0)).any()
+                    or any(light.is_nonzero() for light in self.lights))
+
+    def side_emission(self, faces, sides):
+        """(N,3) exitance W/m^2 of face sides (side 1: the back, dark unless the face is two-sided)."""
+        back = np.where(self.two_sided[faces][:, None], self.back_emission[faces], 0.0)
+        return np.where((np.asarray(sides) == 1)[:, None], back, self.emission[faces])
+
+    def side_reflectance(self, faces, sides):
+        """(N,3) reflectance of face sides (side 1: the back)."""
+        return np.where((np.asarray(sides) == 1)[:, None], self.back_reflectance[faces], self.reflectance[faces])
 
     def __repr__(self):
         return (f"Scene({len(self.vertices)} vertices, {self.n_faces} faces, {len(self.lights)} lights, "

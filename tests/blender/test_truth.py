@@ -120,7 +120,7 @@ def test_values_jump_at_creases_and_material_borders(addon):
     flat.data.materials.append(diffuse_material("light", (0.8, 0.8, 0.8)))
     for poly in flat.data.polygons:
         poly.material_index = int(poly.center[0] > 0)
-    _sun(S, (0, 0, 0))
+    _sun(S, (0, 0, 0)).data.angle = 0.0        # a point-like sun: the sides get no sliver of its disc
     addon.two_sided = False
     flat.hide_set(True)                       # bake each alone: no light between them
     select_only(cube)
