@@ -22,8 +22,8 @@ SOLVERS = [
 #: quality preset -> (target patches per side when patch_size is 0, form_factors, solver, tolerance,
 #: rays per pair, gather error)
 PRESETS = {
-    "PREVIEW": (600, "auto", "gauss_seidel", 1e-3, 1, 0.05),
-    "FINAL": (2000, "auto", "gauss_seidel", 1e-4, 4, 0.02),
+    "PREVIEW": (600, "auto", "gauss_seidel", 1e-3, 1, 1.0),
+    "FINAL": (2000, "auto", "gauss_seidel", 1e-4, 4, 0.05),
 }
 
 
@@ -78,7 +78,7 @@ class RadiositySettings(bpy.types.PropertyGroup):
              "fast, but soft at contacts and corners")])
     gather_error: FloatProperty(
         name="Gather Error", description="Corners whose estimated error is above this share of their light are "
-        "gathered again with 4x the rays (estimate: about 3x the measured noise)", default=0.02, min=0.001,
+        "gathered again with 4x the rays (estimate: about 3x the measured noise; 1 = never)", default=0.05, min=0.001,
         max=1.0, precision=3, update=_to_custom)
     two_sided: BoolProperty(
         name="Two-Sided", default=True,

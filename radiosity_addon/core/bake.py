@@ -45,7 +45,7 @@ CLUSTERED = ("auto", "montecarlo")
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
                 sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
-                preview=None, gather_rays=256, gather_light_samples=64, gather_error=0.02)
+                preview=None, gather_rays=256, gather_light_samples=64, gather_error=0.05)
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
 RAY_BUDGET = 3e6
@@ -231,7 +231,7 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     sky_rays (256), probe_rays (64), ray_backend ("auto", "embree", "mathutils"), max_memory,
     max_iterations, preview (callable(B (P,3), patches) after every solver iteration), gather_rays
     (256 final-gather rays per point at first), gather_light_samples (64 per soft light per point at
-    first), gather_error (0.02: points whose estimated error is larger are gathered again with 4x
+    first), gather_error (0.05: points whose estimated error is larger are gathered again with 4x
     the samples, up to 4096 rays; 1 switches the refinement off).
     """
     t_start = time.perf_counter()

@@ -49,8 +49,9 @@ BLOCK = 1024          # points per batch at the first pass
 #: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
 #: are gathered again with 4x the rays and light samples, up to MAX_RAYS. The estimate treats the
 #: stratified samples as independent, so it overstates the error about 3 times: measured on the
-#: Cornell box at 0.02, the noise is 0.5% rms per point (3,200 rays per point on average).
-TARGET_ERROR = 0.02
+#: tessellated Cornell box, per corner against Cycles, 1.5% at 256 rays (no refinement), 1.15% at
+#: 0.05 (1,200 rays per corner on average), 0.96% at 0.02 (2,700 rays).
+TARGET_ERROR = 0.05
 MAX_RAYS = 4096
 
 
@@ -205,7 +206,18 @@ class Gather:
                 Hn[live] += h0 * frac[:, None]
                 var_l[live] += fvar * (h0 @ LUMINANCE) ** 2
                 near_share[live] += Fk[live].sum(axis=1) * frac
+        # near sides that hide one another (intersecting meshes, thin slivers the visibility samples
+        # miss) can add up to more than the whole hemisphere: scale them back to it
+        over = near_share > 1.0
+        if over.any():
+            Hn[over] /= near_share[over][:, None]
+            near_share[over] = 1.0
         rest = np.maximum(0.0, 1.0 - near_share)
+        # every ray hit a near side but their exact share leaves some of the hemisphere over (the
+        # visibility samples saw less of them than the rays did): that rest looks like them
+        none = (n_far == 0) & (near_share > 0)
+        if none.any():
+            Hf[none] = Hn[none] / near_share[none][:, None]
         lights, v, c = light_irradiance(xf, nf, o, self.lights, [], self.rays, rng, L)
         var_l += v
         cast += c

@@ -337,8 +337,9 @@ def _emitter(em, x, n, o, rays, rng, samples, eps):
 
 
 #: Emitting surfaces whose connected region emits from less than this share of the scene's surface
-#: area count as lights.
+#: area, and from at most MAX_POLYGONS convex pieces (after merging coplanar tiles), count as lights.
 LIGHT_AREA = 0.05
+MAX_POLYGONS = 64
 
 
 def bright_emitters(scene, elements, patches):
@@ -347,7 +348,9 @@ def bright_emitters(scene, elements, patches):
     receivers, like an area light's, instead of through form factors whose rays find a small
     emitter only by chance; large emitters (a glowing wall, a furnace) stay in the form factors.
     The choice depends on where light is emitted, not on how much, so results stay linear in the
-    emission (relighting adds up). One Emitter per region. Returns (emitters, is_light (P,) bool)."""
+    emission (relighting adds up). A region of more than MAX_POLYGONS pieces (a glowing curved
+    mesh) stays in the form factors too: its exact form factor would cost that many contour
+    integrals at every point. One Emitter per region. Returns (emitters, is_light (P,) bool)."""
     from .clusters import regions
     E, A = patches.emission, patches.area
     emits = E.max(axis=1) > 0
@@ -365,7 +368,11 @@ def bright_emitters(scene, elements, patches):
         back = s[k] == 1
         corners[back] = corners[back][:, ::-1]
         normal = np.where(back[:, None], -elements.normal[e[k]], elements.normal[e[k]])
-        emitters.append(Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k]))
+        em = Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k])
+        if len(em.merged()[0].polygons) > MAX_POLYGONS:
+            is_light[p[k]] = False
+            continue
+        emitters.append(em)
     return emitters, is_light
 
 

@@ -20,12 +20,12 @@ def test_quality_presets_set_settings(addon):
     assert addon.quality == "FINAL" and addon.form_factors == "auto" and addon.corner_values == "GATHER"
     addon.quality = "PREVIEW"
     assert (addon.auto_patches, addon.rays_per_pair) == (600, 1)
-    assert abs(addon.tolerance - 1e-3) < 1e-9 and abs(addon.gather_error - 0.05) < 1e-9
+    assert abs(addon.tolerance - 1e-3) < 1e-9 and abs(addon.gather_error - 1.0) < 1e-9
     addon.solver = "jacobi"                   # a hand edit leaves the preset
     assert addon.quality == "CUSTOM" and addon.solver == "jacobi" and addon.rays_per_pair == 1
     addon.quality = "FINAL"
     assert addon.auto_patches == 2000 and addon.rays_per_pair == 4 and addon.solver == "gauss_seidel"
-    assert abs(addon.tolerance - 1e-4) < 1e-9 and abs(addon.gather_error - 0.02) < 1e-9
+    assert abs(addon.tolerance - 1e-4) < 1e-9 and abs(addon.gather_error - 0.05) < 1e-9
     assert addon.quality == "FINAL"
 
 

@@ -47,7 +47,7 @@ def test_a_room_corner_reads_its_own_wall_not_the_other_one():
     b = SceneBuilder()
     b.box((0, 0, 0), (2, 2, 2), rho=0.6, outward=False)
     scene = b.scene([PointLight((0.3, 1.0, 1.7), (50, 50, 50))])
-    result = bake(scene, patch_size=0.25)
+    result = bake(scene, patch_size=0.25, gather_error=0.02)        # noise well below the 3% compared
     mesh = corner_mesh(scene)
     B, _ = corner_radiosity(result, mesh)
     c = mesh.poly_centroid[mesh.corner_poly]

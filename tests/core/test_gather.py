@@ -40,10 +40,10 @@ def test_small_emitter_gives_the_differential_area_form_factor(patch_size):
 
 def test_large_emitter_through_near_field_and_rays():
     """A 4 m emitter 1 m above the floor (half of all area: read by rays and, near the point, by the
-    exact kernel): within 2% of F(dA -> square) at every point, 0.5% rms (the adaptive gather's
-    target, 0.02, is an error estimate about 3x the real noise); mean error below 0.3%."""
+    exact kernel): within 2% of F(dA -> square) at every point, 0.5% rms with the adaptive
+    gather's target at 0.02 (an error estimate about 3x the real noise); mean error below 0.3%."""
     scene = _emitter_over_floor(0.0, 4.0, 0.0, 4.0, 1.0)
-    result = bake(scene, patch_size=0.25)
+    result = bake(scene, patch_size=0.25, gather_error=0.02)
     x = _floor_points(300, np.random.default_rng(1), 0.1, 3.9)
     H = result.irradiance_at(x, np.tile(UP, (len(x), 1)), faces=np.zeros(len(x), int))
     truth = point_to_parallel_rectangle(-x[:, 0], 4 - x[:, 0], -x[:, 1], 4 - x[:, 1], 1.0)

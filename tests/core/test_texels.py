@@ -371,7 +371,7 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=0.5)
     box = b.box(lo, hi, rho=0.5)
     scene = b.scene([PointLight((1.9, 0.8, 1.0), (40, 40, 40)), Sky((0.3, 0.3, 0.3))])
-    result = bake(scene, patch_size=0.25)
+    result = bake(scene, patch_size=0.25, gather_error=0.02)
     faces = [box[k] for k in ("front", "back", "left", "right")]
     rects = [(0.02, 0.02, 0.48, 0.48), (0.52, 0.02, 0.98, 0.48), (0.02, 0.52, 0.48, 0.98), (0.52, 0.52, 0.98, 0.98)]
     mesh = uv_mesh(scene, faces, [rect_uv(4, *r) for r in rects])
