@@ -2,7 +2,7 @@
 error, measured in the same run.
 
     .venv/bin/python bench/bench_scenes.py --scene cornell|outdoor|interior|furnace|all
-                                           [--samples 16 64 256 1024] [--no-curve] [--param KEY=VALUE]
+                                           [--samples 16 64 256 1024 4096] [--no-curve] [--param KEY=VALUE]
                                            [--max-memory-gb 16]
 
 For each scene: build it (bench/scenes.py), register the add-on, select the compared objects, run
@@ -136,7 +136,7 @@ def run_scene(name, samples, curve=True, params=None, log=print):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="all", choices=SCENE_NAMES + ("all",))
-    ap.add_argument("--samples", type=int, nargs="+", default=[16, 64, 256, 1024], help="Cycles curve samples")
+    ap.add_argument("--samples", type=int, nargs="+", default=[16, 64, 256, 1024, 4096], help="Cycles curve samples")
     ap.add_argument("--no-curve", action="store_true", help="skip the Cycles curve")
     ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                     help="scene builder parameter (one scene only), e.g. --param light=plain for the Cornell "

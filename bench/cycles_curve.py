@@ -13,7 +13,8 @@ time_at_error(curve, error) interpolates Cycles' time to reach a per-corner erro
 the two measured points around it), takes the faster of adaptive on / off and always says how the
 number was obtained: "interpolated", "at most" (the error is above the whole curve: the cheapest
 measured bake already reaches it), "extrapolated" (below the curve, from the slope of its last two
-points) or "not reached" (below the curve and the curve has stopped falling).
+points, only while that slope is steeper than -0.25 against both time and samples) or "not reached"
+(below the curve and the curve has flattened: adaptive sampling stopping early, or a bias floor).
 """
 import argparse
 import csv
@@ -33,6 +34,9 @@ import metrics  # noqa: E402
 import refs  # noqa: E402
 import scenes  # noqa: E402
 
+#: extrapolate below the curve only while its last segment still falls at least this steeply in log-log,
+#: against time and against samples (pure Monte Carlo noise: -0.5)
+MIN_SLOPE = 0.25
 FURNACE_VALUE = 0.2                 # 0.1 / (1 - 0.5), every corner, every channel
 CSV_FIELDS = ["scene", "adaptive", "threshold", "samples", "seed", "seconds", "error", "corrected", "error_lit",
               "corrected_lit", "ref_noise", "ref_noise_lit", "mean_error_area", "corners"]
@@ -104,6 +108,8 @@ def _mode_time(points, error):
         return None, None, "no data"
     if error >= pts[0][2]:
         return pts[0][1], pts[0][0], "at most"
+    if error <= 0:
+        return None, None, "not reached"
     for (s0, t0, e0), (s1, t1, e1) in zip(pts[:-1], pts[1:]):
         if e1 <= error:                           # first point reaching it; all before are above it
             if e1 <= 0:                           # below the reference's noise: reached, time unknown
@@ -114,11 +120,13 @@ def _mode_time(points, error):
     if len(pts) < 2:
         return None, None, "not reached"
     (s0, t0, e0), (s1, t1, e1) = pts[-2], pts[-1]
-    slope = (math.log(e1) - math.log(e0)) / (math.log(t1) - math.log(t0))   # d log e / d log t
-    if slope > -0.1:
+    if e1 <= 0 or e0 <= 0 or t1 <= t0:
         return None, None, "not reached"
-    seconds = t1 * math.exp(math.log(error / e1) / slope)
-    slope_s = (math.log(e1) - math.log(e0)) / (math.log(s1) - math.log(s0))
+    slope_t = (math.log(e1) - math.log(e0)) / (math.log(t1) - math.log(t0))   # d log e / d log t
+    slope_s = (math.log(e1) - math.log(e0)) / (math.log(s1) - math.log(s0))   # d log e / d log samples
+    if slope_t > -MIN_SLOPE or slope_s > -MIN_SLOPE:     # flattened (adaptive sampling stops, or a bias floor)
+        return None, None, "not reached"
+    seconds = t1 * math.exp(math.log(error / e1) / slope_t)
     return seconds, s1 * math.exp(math.log(error / e1) / slope_s), "extrapolated"
 
 
@@ -139,7 +147,7 @@ def describe_time(t):
     """Text of one time_at_error entry."""
     sec, samples, flag = t[:3]
     if sec is None:
-        return f"not reached ({flag})"
+        return "not reached" if flag == "not reached" else f"not reached ({flag})"
     return f"{sec:.1f} s (~{samples:.0f} samples, {flag})"
 
 
