@@ -14,6 +14,11 @@ from .test_gather import _segment_hits_box
 MESH_KEYS = ("uv", "corner_pos", "corner_normal", "corner_poly", "triangles")
 
 
+def _cross2(p, q):
+    """z of the cross product of 2-D vectors (numpy 2 refuses 2-D np.cross)."""
+    return p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]
+
+
 def _raster(mesh, W, H, **kw):
     return rasterize(*(mesh[k] for k in MESH_KEYS), W, H, **kw)
 
@@ -79,7 +84,7 @@ def test_coverage_of_a_triangle_and_two_islands():
     mesh = uv_mesh(scene, [0, 1], [tri_uv, rect_uv(4, *rect)])
     W = H = 24
     tx = _raster(mesh, W, H)
-    tri_area = 0.5 * abs(np.cross(tri_uv[1] - tri_uv[0], tri_uv[2] - tri_uv[0]))
+    tri_area = 0.5 * abs(_cross2(tri_uv[1] - tri_uv[0], tri_uv[2] - tri_uv[0]))
     assert abs(tx.coverage.sum() / (W * H) - (tri_area + 0.33 * 0.36)) < 1e-9
     # point counts: 64 x 64 per texel
     k = 64
@@ -89,9 +94,9 @@ def test_coverage_of_a_triangle_and_two_islands():
     inside = np.zeros(len(uv2), bool)
     for t in mesh["triangles"]:
         a, b_, c = mesh["uv"][t]
-        d = np.cross(b_ - a, c - a)
-        l1 = np.cross(uv2 - a, c - a) / d
-        l2 = np.cross(b_ - a, uv2 - a) / d
+        d = _cross2(b_ - a, c - a)
+        l1 = _cross2(uv2 - a, c - a) / d
+        l2 = _cross2(b_ - a, uv2 - a) / d
         inside |= (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
     est = inside.reshape(H, k, W, k).mean(axis=(1, 3))
     cov = _image(tx, tx.coverage)
