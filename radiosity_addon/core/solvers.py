@@ -212,8 +212,8 @@ def solve_gauss_seidel(F, rho, e, area=None, x0=None, tol=1e-4, maxiter=5000, ca
         Lb = np.tril(Fb)                                        # lower part incl. diagonal
         lower.append(Lb)
         upper.append(np.triu(Fb, 1))
-        eye = np.eye(t - s)
-        inv.append([np.linalg.inv(eye - rho[s:t, c:c + 1] * Lb) for c in range(C)])
+        # all channels in one stacked call (one LAPACK dispatch instead of C)
+        inv.append(np.linalg.inv(np.eye(t - s)[None] - rho[s:t, :].T[:, :, None] * Lb[None]))
     try:
         res = residual(F, rho, e, B)
         for k in range(maxiter or 5000):
