@@ -137,15 +137,18 @@ class Result:
             D += self.transport.F[:, cols].astype(np.float64) @ self.emission[cols]
         return np.maximum(D, 0.0)
 
-    def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None):
+    def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None):
         """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
         computed at each point: direct light with exact visibility, the final gather from the
         solution (gather.py). faces: (N,) face index of each point, or -1 / None for points on no
         face; with it, points touching another face face to face read that face's radiosity and the
         ray origin is lifted along the face's own normal. return_valid: also return (N,) bool, False
-        for points that lie inside an object (most of their rays reach one-sided backs)."""
+        for points that lie inside an object (most of their rays reach one-sided backs).
+        target_error: the adaptive gather's target for this call (default: the bake's gather_error;
+        inf: one pass of gather_rays rays)."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
-        H, valid = self.gatherer().irradiance(x, n, f, seed=self._context["seed"], progress=progress)
+        H, valid = self.gatherer().irradiance(x, n, f, seed=self._context["seed"], progress=progress,
+                                              target_error=target_error)
         return (H, valid) if return_valid else H
 
     def radiosity_at(self, points, normals, faces, return_valid=False, progress=None):

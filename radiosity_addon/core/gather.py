@@ -82,14 +82,15 @@ class Gather:
         self.has_back = scene.two_sided[elements.face]
         self.rays_cast = 0
 
-    def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None):
+    def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None, target_error=None):
         """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
         index of each point (-1 or None: a free point), which enables contact and side handling.
 
         Adaptive: every point first gets `gather_rays` rays and `light_samples` samples per soft
         light; where the standard error of the sampled parts (estimated from their sample
         variances) exceeds `target_error` of the point's irradiance, the point is gathered again
-        with 4 times as many of both, up to `max_rays`."""
+        with 4 times as many of both, up to `max_rays`. target_error: this call's target instead of
+        the gatherer's (inf: one pass)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
@@ -124,7 +125,7 @@ class Gather:
             K, level = 4 * K, level + 1
             if K > self.max_rays:
                 break
-            todo = todo[error[todo] > self.target_error]
+            todo = todo[error[todo] > (self.target_error if target_error is None else target_error)]
         self.rays_cast += int(sum(counts))
         return H, valid
 
