@@ -4,12 +4,14 @@ import threading
 import time
 import warnings
 
+import bpy
 import numpy as np
 
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
 from ..core.progress import Progress
 from ..core.transport import check_memory
 from .extract import ExtractError, extract
+from . import lightmap
 from .write import chosen_sides, corner_values, render_colour_name, set_render_colour, show_preview, write_values
 
 #: form factors that need one-sided faces (a two-sided bake then passes every face twice)
@@ -48,6 +50,15 @@ class Job:
         self.detail_report = None
         self.warnings = []
         self.seconds = 0.0
+        # lightmap output (prepare() fills `lightmaps` and `uv_created`)
+        self.attribute = settings.output in ("COLOR_ATTRIBUTE", "BOTH")
+        self.lightmaps = []              # lightmap.Layout per target object
+        self.uv_created = []             # UV layers prepare() made (removed again by discard())
+        self.lightmap_options = dict(samples=settings.lightmap_samples, margin=settings.lightmap_margin)
+        self.lightmap_pack = settings.lightmap_pack
+        self.lightmap_save = settings.lightmap_directory if settings.lightmap_save else None
+        self.lightmap_depth = settings.lightmap_depth
+        self.images = []                 # per Layout: ((H,W,3) radiance B/pi, stats), from run()
 
     def _capture(self, radiosity, patches):
         """Core preview callback (worker thread): keep a copy at most 4 times a second."""
@@ -69,7 +80,9 @@ class Job:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RadiosityWarning)
                 self.result = bake(self.extracted.scene, progress=_scaled(progress, 0.0, SOLVE_SHARE), **options)
-                self.values = self._corner_values(_scaled(progress, SOLVE_SHARE, 1.0))
+                split = 1.0 if not self.lightmaps else SOLVE_SHARE if not self.attribute else 0.5 * (1 + SOLVE_SHARE)
+                self.values = self._corner_values(_scaled(progress, SOLVE_SHARE, split)) if self.attribute else []
+                self.images = self._texel_values(_scaled(progress, split, 1.0))
             self.warnings = [str(w.message) for w in caught if issubclass(w.category, RadiosityWarning)]
         except Cancelled:
             raise
@@ -89,10 +102,43 @@ class Job:
         for k, part in enumerate(parts):
             sub = None if progress is None else Progress(
                 lambda f, m, k=k, name=part.obj.name: progress((k + f) / len(parts), f"corners of '{name}': {m}"))
-            values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub)
             sides = chosen_sides(self.result, ex, part, self.side_override.get(part.obj.name, "AUTO"))
+            values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub, sides)
             out.append((part, values, sides))
         return out
+
+    def _texel_values(self, progress):
+        """Lightmap of every target object (worker thread): texels on the side its attribute shows."""
+        out = []
+        for k, lay in enumerate(self.lightmaps):
+            sub = None if progress is None else Progress(
+                lambda f, m, k=k, name=lay.name: progress((k + f) / len(self.lightmaps), f"texels of '{name}': {m}"))
+            sides = chosen_sides(self.result, self.extracted, lay.part, self.side_override.get(lay.name, "AUTO"))
+            out.append(lightmap.texel_values(self.result, self.extracted, lay, sides, progress=sub,
+                                             **self.lightmap_options))
+        return out
+
+    def discard(self):
+        """Undo what prepare() changed in Blender (the new UV layers): for a bake that did not finish."""
+        lightmap.discard_uv(self.uv_created)
+
+    def _write_images(self, context):
+        """The lightmap images (main thread); returns their names and warnings."""
+        names, notes = [], []
+        for lay, (rgb, stats) in zip(self.lightmaps, self.images):
+            image = lightmap.write_image(lightmap.image_name(bpy.data.objects[lay.name]), rgb)
+            if self.lightmap_save is not None:
+                try:
+                    lightmap.save_exr(image, context.scene, self.lightmap_save, self.lightmap_depth)
+                except (lightmap.LightmapError, RuntimeError, OSError) as exc:
+                    notes.append(f"'{image.name}' not saved: {exc}")
+            if self.lightmap_pack:
+                image.pack()
+            if stats["overlaps"]:
+                notes.append(f"'{lay.name}': {stats['overlaps']} texel(s) of the UV map '{lightmap.UV_NAME}' are "
+                             "covered by overlapping islands (they show one of them)")
+            names.append(image.name)
+        return names, notes
 
     def finish(self, context):
         """Write the attributes and statistics; returns a one-line summary."""
@@ -110,15 +156,25 @@ class Job:
             written.append(part.obj.name)
         for part, name in self.render_colour:
             set_render_colour(part.obj.data, name)
-        self.detail_report = _detail_report(r, ex)
+        images, notes = self._write_images(context)
+        self.warnings.extend(notes)
+        self.detail_report = _detail_report(r, ex) if self.attribute else None
         if self.show_in_viewport:
-            show_preview(context)
+            if images:
+                bare = lightmap.show_texture_preview(context, [bpy.data.objects[lay.name] for lay in self.lightmaps])
+                if bare and context.screen is not None:
+                    self.warnings.append("No material with nodes on " + ", ".join(f"'{n}'" for n in bare[:5])
+                                         + ": solid viewports cannot show their lightmap")
+            else:
+                lightmap.untexture_viewports(context)
+                show_preview(context)
         s = r.stats
-        shared = len(ex.targets) - len(written)
-        summary = (f"Baked {len(written)} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
-                   f"{s['iterations']} iterations, residual {s['residual']:.1e}"
+        shared = len(ex.targets) - len(written) if self.attribute else 0
+        summary = (f"Baked {len(written) if self.attribute else len(images)} object(s): {s['n_patches']} patches "
+                   f"in {self.seconds:.1f} s, {s['iterations']} iterations, residual {s['residual']:.1e}"
                    + ("" if s["converged"] else " (NOT converged)")
-                   + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else ""))
+                   + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else "")
+                   + (f"; lightmaps: {', '.join(images[:3])}" + (" ..." if len(images) > 3 else "") if images else ""))
         rs = context.scene.radiosity
         rs["_last_patches"] = int(s["n_patches"])
         rs["_last_seconds"] = float(self.seconds)
@@ -223,18 +279,29 @@ def prepare(context, objects=None):
         if clash or name.startswith("."):
             raise BakeError(f"Attribute name '{(clash or [name])[0]}' cannot be used on '{obj.name}': "
                             "it is taken by a non-colour attribute or reserved; choose another name")
-    if settings.output != "COLOR_ATTRIBUTE":
-        raise BakeError(f"Output {settings.output!r} is not supported yet")
+    texture = settings.output in ("TEXTURE", "BOTH")
+    created = []
     try:
         _check_size(context, settings)
+        if texture:     # (before the extraction: the evaluated meshes then carry the new UV layer)
+            sizes = lightmap.check(targets, settings, settings.lightmap_samples)
+            created = lightmap.prepare_uv(targets, sizes, settings.lightmap_margin)
+        depsgraph = context.evaluated_depsgraph_get()
         extracted = extract(context, targets, two_sided=settings.two_sided,
-                            duplicate_sides=settings.form_factors in PAIRWISE)
-    except ExtractError as exc:
-        raise BakeError(str(exc)) from None
-    except SceneTooLarge as exc:
-        raise BakeError(f"Scene too large: {exc}") from None
-    except RadiosityError as exc:       # InvalidScene from the core's validation
-        raise BakeError(f"Cannot bake this scene: {exc}") from None
-    if not extracted.scene.has_light():
-        raise BakeError("No light: add a lamp, an emissive material or a world background colour")
-    return Job(extracted, settings)
+                            duplicate_sides=settings.form_factors in PAIRWISE, depsgraph=depsgraph)
+        if not extracted.scene.has_light():
+            raise BakeError("No light: add a lamp, an emissive material or a world background colour")
+        job = Job(extracted, settings)
+        if texture:
+            job.lightmaps = [lightmap.layout(part, sizes[part.obj.name], depsgraph) for part in extracted.targets]
+        job.uv_created = created
+        return job
+    except BaseException as exc:
+        lightmap.discard_uv(created)
+        if isinstance(exc, (ExtractError, lightmap.LightmapError)):
+            raise BakeError(str(exc)) from None
+        if isinstance(exc, SceneTooLarge):
+            raise BakeError(f"Scene too large: {exc}") from None
+        if isinstance(exc, RadiosityError):       # InvalidScene from the core's validation
+            raise BakeError(f"Cannot bake this scene: {exc}") from None
+        raise

@@ -149,15 +149,21 @@ def chosen_sides(result, extracted, part, override="AUTO"):
     return back.astype(np.int64)[label]
 
 
-def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None):
+#: the adaptive gather's target for a side no polygon of the object shows (it feeds only the
+#: `_front` / `_back` attribute): twice the default, mostly one pass of the bake's gather rays
+UNSHOWN_TARGET = 0.1
+
+
+def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None):
     """{side: (L,3) radiance B/pi per corner} for the sides baked (0; and 1 when two-sided).
-    NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH"."""
+    NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH". sides: chosen_sides(), if
+    known: a side that no polygon shows is gathered in one pass (UNSHOWN_TARGET)."""
     out = {}
-    sides = (0, 1) if extracted.two_sided else (0,)
-    for k, side in enumerate(sides):
+    baked = (0, 1) if extracted.two_sided else (0,)
+    for k, side in enumerate(baked):
         sub = None
         if progress is not None:
-            sub = lambda f, m, k=k: progress((k + f) / len(sides), m)
+            sub = lambda f, m, k=k: progress((k + f) / len(baked), m)
         if mode == "PATCH" and part.matches_original:      # (a changed topology is always gathered)
             out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
             continue
@@ -165,7 +171,9 @@ def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, p
         if side == 1 and part.matches_original:
             faces, _ = _side_faces(extracted, part, 1)
             mesh = type(mesh)(**{**mesh.__dict__, "poly_face": faces})
-        B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub)
+        unshown = sides is not None and not (np.asarray(sides) == side).any()
+        B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub,
+                                target_error=UNSHOWN_TARGET if unshown else None)
         out[side] = B / np.pi
     return out
 
