@@ -455,7 +455,68 @@ def single_light(kind):
                      ["box bottom coincident with the ground", "plate floats at 0.6 m"])
 
 
-SCENES = {"cornell": cornell_tessellated, "outdoor": outdoor, "interior": interior, "furnace": furnace}
+def furnished(glow=True, rug_step=0.014, head_levels=2, room_step=0.1, apply_modifiers=True):
+    """A furnished room of about 100,000 mesh faces: room 8 x 6 x 3 m (one mesh, normals inward, faces of
+    `room_step` m), a rug 3 x 2 m lying 5 mm above the floor in quads of `rug_step` m (about 27k faces),
+    four 32-sided columns from the floor to the ceiling (caps coincident with both), two tables (boxes:
+    top and legs, legs standing on the floor), ten smooth UV spheres (48 x 24, some resting on the rug
+    and the tables), four smooth Suzanne heads (Subdivision Surface `head_levels`: 7,872 faces each at
+    level 2, self-intersecting) and four smooth tori.
+    glow=True: every surface emits white radiance 0.1 (both faces) and reflects 0.5, black world: the
+    exact exitant radiance is 0.2 at every corner (a furnace). glow=False: coloured diffuse materials
+    lit by two point lamps (radius 0.1 m) and a ceiling area light, black world."""
+    _start()
+    if glow:
+        mats = {k: glowing_diffuse_material("glow", 0.5, 0.1) for k in ("room", "rug", "wood", "a", "b", "c")}
+        mats = {k: mats["room"] for k in mats}
+    else:
+        mats = {"room": diffuse_material("plaster", (0.7, 0.7, 0.68)), "rug": diffuse_material("rug", (0.6, 0.15, 0.1)),
+                "wood": diffuse_material("wood", (0.45, 0.3, 0.15)), "a": diffuse_material("blue", (0.15, 0.25, 0.6)),
+                "b": diffuse_material("green", (0.2, 0.55, 0.2)), "c": diffuse_material("white", (0.8, 0.8, 0.8))}
+    L, W, H = 8.0, 6.0, 3.0
+    objs = [box_object("room", (0, 0, 0), (L, W, H), room_step, mats["room"], inward=True)]
+    objs.append(mesh_object("rug", [rect((2.5, 2.0, 0.005), (3.0, 0, 0), (0, 2.0, 0), rug_step)], mats["rug"]))
+    for k, xy in enumerate(((1.5, 1.5), (6.5, 1.5), (1.5, 4.5), (6.5, 4.5))):
+        objs.append(cylinder_object(f"column{k + 1}", 0.15, 0.0, H, xy, 32, 24, mats["c"]))
+    tables = []
+    for k, (x0, y0) in enumerate(((0.6, 2.4), (6.2, 2.6))):
+        top = ((x0, y0, 0.72), (x0 + 1.2, y0 + 0.8, 0.76))
+        legs = [((x0 + dx, y0 + dy, 0.0), (x0 + dx + 0.06, y0 + dy + 0.06, 0.72))
+                for dx in (0.0, 1.14) for dy in (0.0, 0.74)]
+        objs.append(boxes_object(f"table{k + 1}", [top] + legs, 0.05, mats["wood"]))
+        tables.append((x0, y0))
+    spheres = [((3.0, 2.5, 0.255), 0.25), ((5.0, 3.5, 0.205), 0.2), ((4.0, 3.0, 0.305), 0.3), ((3.4, 3.6, 0.155), 0.15),
+               ((1.0, 2.8, 0.91), 0.15), ((1.4, 2.9, 0.86), 0.1), ((6.6, 3.0, 0.91), 0.15), ((7.0, 0.6, 0.4), 0.4),
+               ((0.6, 5.4, 0.35), 0.35), ((4.0, 1.0, 2.2), 0.3)]
+    for k, (c, r) in enumerate(spheres):
+        objs.append(_primitive(bpy.ops.mesh.primitive_uv_sphere_add, f"sphere{k + 1}", mats["ab"[k % 2]], smooth=True,
+                               segments=48, ring_count=24, radius=r, location=c))
+    for k, (loc, rot) in enumerate((((2.0, 1.0, 1.2), (0.0, 0.0, 0.4)), ((5.5, 5.0, 1.5), (0.5, 0.2, 2.6)),
+                                    ((3.5, 4.8, 0.5), (0.3, 0.0, 1.0)), ((6.0, 1.2, 2.0), (-0.4, 0.3, 0.2)))):
+        objs.append(_primitive(bpy.ops.mesh.primitive_monkey_add, f"head{k + 1}", mats["c"], smooth=True,
+                               subsurf_levels=head_levels, apply_modifiers=apply_modifiers,
+                               size=0.8, location=loc, rotation=rot))
+    for k, (loc, rot) in enumerate((((2.2, 4.5, 1.8), (1.2, 0.0, 0.0)), ((5.8, 2.2, 1.0), (0.0, 1.0, 0.3)),
+                                    ((4.5, 1.8, 0.1), (0.0, 0.0, 0.0)), ((7.2, 4.0, 2.4), (0.6, 0.6, 0.0)))):
+        objs.append(_primitive(bpy.ops.mesh.primitive_torus_add, f"torus{k + 1}", mats["b"], smooth=True,
+                               major_segments=48, minor_segments=24, major_radius=0.35, minor_radius=0.1,
+                               location=loc, rotation=rot))
+    if glow:
+        set_world()
+    else:
+        set_world()
+        lamp("lamp1", "POINT", (2.5, 2.0, 2.4), 300.0, radius=0.1)
+        lamp("lamp2", "POINT", (6.0, 4.0, 2.2), 200.0, radius=0.1)
+        lamp("panel", "AREA", (4.0, 3.0, 2.98), 400.0, size=1.0)
+    notes = ["exact exitant radiance 0.2 on every corner" if glow else "two point lamps and a ceiling area light",
+             "rug 5 mm above the floor", "columns: caps coincide with floor and ceiling",
+             "spheres rest on the rug and the tables", "heads: Suzanne, self-intersecting"]
+    return _describe("furnished", {"glow": glow, "rug_step": rug_step, "head_levels": head_levels,
+                                   "room_step": room_step, "apply_modifiers": apply_modifiers}, objs, notes)
+
+
+SCENES = {"cornell": cornell_tessellated, "outdoor": outdoor, "interior": interior, "furnace": furnace,
+          "furnished": furnished}
 SCENES.update({f"single_{k}": (lambda k=k: single_light(k)) for k in SINGLE_KINDS})
 
 
