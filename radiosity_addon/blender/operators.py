@@ -14,6 +14,7 @@ import bpy
 
 from ..core import Cancelled
 from .job import BakeError, Worker, prepare
+from .lightmap import clear_texture_preview
 from .write import ProgressPreview, clear_preview, render_preview
 
 
@@ -37,7 +38,7 @@ class _PrintProgress:
 
 
 class RADIOSITY_OT_bake(bpy.types.Operator):
-    """Bake radiosity into a colour attribute on the selected meshes"""
+    """Bake radiosity into a colour attribute or lightmap images on the selected meshes"""
     bl_idname = "radiosity.bake"
     bl_label = "Bake Radiosity"
     bl_options = {"REGISTER", "UNDO"}
@@ -62,12 +63,20 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         return None
 
     def _finish(self, context, job):
-        for text in job.extracted.reports + job.warnings:
+        warned = list(job.warnings)
+        for text in job.extracted.reports + warned:
             self.report({"WARNING"}, text)
         try:
             summary = job.finish(context)
         except BakeError as exc:
+            job.discard()
             return self._fail(context, str(exc))
+        except Exception as exc:           # a bug: report it, keep the traceback for the console
+            traceback.print_exc()
+            job.discard()
+            return self._fail(context, f"Writing the bake failed: {type(exc).__name__}: {exc}")
+        for text in job.warnings[len(warned):]:       # found while writing (lightmap images)
+            self.report({"WARNING"}, text)
         context.scene.radiosity["_last_error"] = ""
         if job.detail_report:
             self.report({"WARNING"}, job.detail_report)
@@ -81,11 +90,14 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         try:
             job.run(_PrintProgress() if bpy.app.background else None)
         except Cancelled as exc:
+            job.discard()
             return self._fail(context, f"Bake cancelled ({exc}); nothing was changed")
         except BakeError as exc:
+            job.discard()
             return self._fail(context, str(exc))
         except Exception as exc:           # a bug: report it, keep the traceback for the console
             traceback.print_exc()
+            job.discard()
             return self._fail(context, f"Bake failed: {type(exc).__name__}: {exc}")
         return self._finish(context, job)
 
@@ -119,6 +131,8 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             return {"RUNNING_MODAL"}
         self._end(context)
         err = w.error
+        if err is not None or w.cancelled:
+            w.job.discard()
         if isinstance(err, Cancelled) or w.cancelled:
             return self._fail(context, "Bake cancelled; nothing was changed")
         if isinstance(err, BakeError):
@@ -164,7 +178,8 @@ class RADIOSITY_OT_clear_preview(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        if not clear_preview(context):
+        textures = clear_texture_preview(context)      # (first: clear_preview then restores the viewports)
+        if not clear_preview(context) and not textures:
             self.report({"INFO"}, "No radiosity preview to clear")
         return {"FINISHED"}
 

@@ -37,7 +37,22 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
         if rs.two_sided and obj is not None and obj.type == "MESH":
             col.prop(obj, "radiosity_side", text=f"Side of '{obj.name}'")
         col.prop(rs, "output")
-        col.prop(rs, "attribute_name")
+        if rs.output != "TEXTURE":
+            col.prop(rs, "attribute_name")
+        if rs.output != "COLOR_ATTRIBUTE":
+            box = col.column()
+            box.prop(rs, "lightmap_sizing")
+            if rs.lightmap_sizing == "FIXED":
+                box.prop(rs, "lightmap_size")
+            else:
+                box.prop(rs, "lightmap_density")
+            box.prop(rs, "lightmap_margin")
+            box.prop(rs, "lightmap_samples")
+            box.prop(rs, "lightmap_pack")
+            box.prop(rs, "lightmap_save")
+            if rs.lightmap_save:
+                box.prop(rs, "lightmap_directory")
+                box.prop(rs, "lightmap_depth")
         col.prop(rs, "show_in_viewport")
         row = layout.row(align=True)
         row.scale_y = 1.5

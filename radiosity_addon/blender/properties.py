@@ -90,8 +90,36 @@ class RadiositySettings(bpy.types.PropertyGroup):
         "than this angle (and the edge is not marked sharp and the material is the same)",
         default=0.5236, min=0.0, max=3.1416, subtype="ANGLE")
     output: EnumProperty(name="Output", items=[
-        ("COLOR_ATTRIBUTE", "Color Attribute", "Face-corner FLOAT_COLOR attribute holding radiance B/pi")],
+        ("COLOR_ATTRIBUTE", "Color Attribute", "Face-corner FLOAT_COLOR attribute holding radiance B/pi"),
+        ("TEXTURE", "Texture", "A float lightmap image '<object> Radiosity' (radiance B/pi) per object on the "
+         "UV map 'RadiosityLightmap' (created by Lightmap Pack when missing)"),
+        ("BOTH", "Both", "The colour attribute and the lightmap image")],
         default="COLOR_ATTRIBUTE")
+    lightmap_sizing: EnumProperty(name="Lightmap Size", default="FIXED", items=[
+        ("FIXED", "Fixed", "Every image is Lightmap Size pixels per side"),
+        ("DENSITY", "Texel Density", "Each image is sqrt(object area) x Texels per Metre pixels per side, "
+         "rounded to a multiple of 4")])
+    lightmap_size: IntProperty(
+        name="Pixels", description="Pixels per side of each object's lightmap image", default=128, min=1,
+        max=65536, soft_min=16, soft_max=4096)
+    lightmap_density: FloatProperty(
+        name="Texels per Metre", description="Texel Density sizing: pixels per metre of the object's surface "
+        "(sqrt of its area)", default=32.0, min=0.001, soft_max=1024.0)
+    lightmap_margin: IntProperty(
+        name="Margin", description="Empty pixels around every island of a new RadiosityLightmap UV map (islands "
+        "are twice this apart); the image is dilated past the islands by at least this", default=1, min=0,
+        max=64)
+    lightmap_samples: IntProperty(
+        name="Texel Samples", description="Gather points per texel along each axis (texels cut by a wall or a "
+        "contact take their visible samples)", default=2, min=1, max=4)
+    lightmap_pack: BoolProperty(name="Pack into .blend", default=True,
+                                description="Pack the lightmap images into the .blend file (kept on save)")
+    lightmap_save: BoolProperty(name="Save as OpenEXR", default=False,
+                                description="Save each lightmap as a linear OpenEXR file in the directory below")
+    lightmap_directory: StringProperty(name="Directory", default="//lightmaps", subtype="DIR_PATH",
+                                       description="Where the OpenEXR lightmaps are saved ('//': next to the .blend)")
+    lightmap_depth: EnumProperty(name="EXR Depth", default="32", items=[
+        ("16", "Half", "16-bit half float"), ("32", "Float", "32-bit float")])
     attribute_name: StringProperty(name="Attribute", default="Radiosity",
                                    description="Name of the colour attribute written on each baked mesh")
     show_in_viewport: BoolProperty(
