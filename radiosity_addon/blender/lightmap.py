@@ -5,8 +5,10 @@ radiance B/pi in W/(m^2 sr), linear RGB, alpha 1: the units of the colour attrib
 live on the UV layer UV_NAME ("RadiosityLightmap"): used as it is when the mesh has it, otherwise
 created and filled by Blender's Lightmap Pack (bl_operators.uvcalc_lightmap, the function behind
 bpy.ops.uv.lightmap_pack: every face its own non-overlapping box, `margin` pixels of space around
-each). The user's other UV layers, the active UV layer and the render UV layer are not changed
-(only on a mesh that had no UV layer does the new one become both, as Blender makes its first one).
+each; called directly, not through the operator, which caps the margin at 1% of the UV square,
+1.3 pixels at 128, and works on the selected objects of a context). The user's other UV layers,
+the active UV layer and the render UV layer are not changed (only on a mesh that had no UV layer
+does the new one become both, as Blender makes its first one).
 
 Stages, as for attributes (job.py): prepare_uv() on the main thread before the worker starts (it is
 undone by discard_uv() when the bake does not finish); layout() reads the evaluated mesh's UVs and
@@ -15,6 +17,8 @@ texels.py): every covered texel is gathered at its own surface points with their
 on the side the colour attribute shows (write.chosen_sides), invalid sub-samples (inside other
 objects) resolved from the visible part, then dilated; write_image() and save_exr() at the end.
 """
+import contextlib
+import io
 import os
 from dataclasses import dataclass
 
@@ -22,6 +26,7 @@ import bpy
 import numpy as np
 
 from ..core.texels import dilate, rasterize, texel_inset, texel_radiosity
+from .extract import _mesh_arrays, _polygon_geometry
 
 UV_NAME = "RadiosityLightmap"
 IMAGE_FORMAT = "{} Radiosity"
@@ -69,8 +74,8 @@ def check(objects, settings, samples):
         if UV_NAME not in me.uv_layers and (me.library is not None or len(me.uv_layers) >= 8):
             why = "is linked from a library" if me.library is not None else "has 8 UV maps already"
             raise LightmapError(f"Cannot add the UV map '{UV_NAME}' to '{obj.name}': its mesh {why}")
-        area = sum(p.area for p in me.polygons) * abs(np.linalg.det(np.array(obj.matrix_world)[:3, :3])) ** (2 / 3)
-        size = image_size(settings, area)
+        co, cvert, _, lstart, ltotal, _, _ = _mesh_arrays(obj.matrix_world, me)
+        size = image_size(settings, float(_polygon_geometry(co[cvert], lstart, ltotal)[1].sum()))
         if not MIN_SIZE <= size <= MAX_SIZE:
             raise LightmapError(f"Lightmap size {size} is out of range: use {MIN_SIZE} to {MAX_SIZE} pixels")
         sizes[obj.name] = size
@@ -104,8 +109,9 @@ def prepare_uv(objects, sizes, margin):
         me.uv_layers.active = layer
         # (division of the UV square that is one box margin: margin pixels of this image)
         div = max(1, int(sizes[obj.name] / margin)) if margin > 0 else 1 << 30
-        lightmap_uvpack([me], PREF_SEL_ONLY=False, PREF_NEW_UVLAYER=False, PREF_PACK_IN_ONE=False,
-                        PREF_BOX_DIV=12, PREF_MARGIN_DIV=div)
+        with contextlib.redirect_stdout(io.StringIO()):          # (it prints its stages)
+            lightmap_uvpack([me], PREF_SEL_ONLY=False, PREF_NEW_UVLAYER=False, PREF_PACK_IN_ONE=False,
+                            PREF_BOX_DIV=12, PREF_MARGIN_DIV=div)
         if before is not None:
             me.uv_layers.active = me.uv_layers[before]
         if render is not None:
