@@ -34,6 +34,16 @@ def parse_args(argv):
                        help="light both sides of every face, as Cycles does (default)")
     sided.add_argument("--one-sided", dest="two_sided", action="store_false", help="only the normal side")
     ap.add_argument("--attribute", metavar="NAME", help='colour attribute name (default "Radiosity")')
+    ap.add_argument("--output", choices=("COLOR_ATTRIBUTE", "TEXTURE", "BOTH"),
+                    help="colour attribute (default), lightmap images '<object> Radiosity' on the UV map "
+                         "RadiosityLightmap, or both")
+    size = ap.add_mutually_exclusive_group()
+    size.add_argument("--lightmap-size", type=int, metavar="PIXELS", help="pixels per side of each lightmap (default 128)")
+    size.add_argument("--lightmap-density", type=float, metavar="TEXELS_PER_M",
+                      help="size each lightmap by sqrt(object area) x this instead")
+    ap.add_argument("--exr-dir", metavar="DIR", help="also save each lightmap as a linear OpenEXR file in DIR")
+    ap.add_argument("--exr-depth", choices=("16", "32"), help="OpenEXR bits per channel (default 32)")
+    ap.add_argument("--no-pack", action="store_true", help="do not pack the lightmaps into the saved .blend")
     ap.add_argument("--no-preview", action="store_true",
                     help="leave the viewport shading alone (by default the saved file's solid viewports show the attribute)")
     ap.add_argument("--render-preview", action="store_true",
@@ -81,13 +91,20 @@ def main(argv=None):
     for option, prop in (("patch_size", "patch_size"), ("target_patches", "auto_patches"),
                          ("form_factors", "form_factors"), ("solver", "solver"), ("tolerance", "tolerance"),
                          ("rays_per_pair", "rays_per_pair"), ("two_sided", "two_sided"),
-                         ("attribute", "attribute_name")):
+                         ("attribute", "attribute_name"), ("output", "output"), ("lightmap_size", "lightmap_size"),
+                         ("lightmap_density", "lightmap_density"), ("exr_depth", "lightmap_depth")):
         value = getattr(args, option)
         if value is not None:
             try:
                 setattr(rs, prop, value)
             except (TypeError, ValueError) as exc:
                 return fail(f"--{option.replace('_', '-')}: {exc}", 2)
+    if args.lightmap_density is not None:
+        rs.lightmap_sizing = "DENSITY"
+    if args.exr_dir:
+        rs.lightmap_save, rs.lightmap_directory = True, os.path.abspath(args.exr_dir)
+    if args.no_pack:
+        rs.lightmap_pack = False
     if args.no_preview:
         rs.show_in_viewport = False
     view_layer = bpy.context.view_layer

@@ -48,6 +48,23 @@ def test_cli_render_preview(blend, tmp_path):
     assert bpy.context.view_layer.material_override.name == "Radiosity Preview"
 
 
+def test_cli_bakes_lightmaps(blend, tmp_path):
+    """--output TEXTURE --lightmap-size 16 --exr-dir: the saved file holds the packed lightmap, the
+    directory its OpenEXR, and the plane no attribute."""
+    out, exr = str(tmp_path / "out.blend"), tmp_path / "exr"
+    r = _run(blend, "--quality", "PREVIEW", "--output", "TEXTURE", "--lightmap-size", "16", "--exr-dir", str(exr),
+             "--output-blend", out)
+    assert r.returncode == 0, r.stderr
+    assert (exr / "Plane_Radiosity.exr").exists()
+    bpy.ops.wm.open_mainfile(filepath=out)
+    image = bpy.data.images["Plane Radiosity"]
+    assert tuple(image.size) == (16, 16) and image.packed_file is not None
+    px = np.empty(16 * 16 * 4, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    np.testing.assert_allclose(px.reshape(-1, 4)[:, :3], 0.5 * 2.0 / math.pi, rtol=1e-4)
+    assert "Radiosity" not in bpy.data.objects["Plane"].data.color_attributes
+
+
 def test_cli_help():
     r = _run("--help")
     assert r.returncode == 0 and "--patch-size" in r.stdout and "--output-blend" in r.stdout
