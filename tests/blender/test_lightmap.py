@@ -372,3 +372,25 @@ def test_viewport_shows_the_lightmap_and_clear_preview_restores(addon):
     assert sorted(n.name for n in tree.nodes) == nodes_before and tree.nodes.active.name == active_before
     assert plane.data.uv_layers.active.name == "UVMap" and not mat.keys() == ["radiosity_active_node"]
     assert all((s.type, s.color_type, s.light) == ("MATERIAL", "OBJECT", "MATCAP") for s in _shadings())
+
+
+@pytest.mark.parametrize("form_factors", ["auto", "raycast"])
+def test_texels_show_the_side_the_attribute_shows(addon, form_factors):
+    """Two-sided, native (auto) or as duplicated faces (raycast): a plane lit from behind by a sun
+    shows its front (dark) by default and its back (rho S / pi) with Object.radiosity_side BACK, in
+    the image as in the attribute."""
+    rho, S = 0.6, 2.0
+    plane = grid("Plane", 1.0, 1, material=diffuse_material("grey", (rho, rho, rho)))
+    bpy.ops.object.light_add(type="SUN", rotation=(math.pi, 0, 0))     # light travels +Z
+    bpy.context.object.data.energy = S
+    addon.output = "BOTH"
+    addon.lightmap_size = 16
+    addon.form_factors = form_factors
+    addon.patch_size = 0.5
+    select_only(plane)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(_pixels("Plane Radiosity")[..., :3], 0.0, atol=1e-9)
+    plane.radiosity_side = "BACK"
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    np.testing.assert_allclose(_pixels("Plane Radiosity")[..., :3], rho * S / math.pi, rtol=1e-5)
+    np.testing.assert_allclose(attribute(plane)[:, :3], rho * S / math.pi, rtol=1e-5)
