@@ -163,7 +163,18 @@ class Gather:
         emitter = hit & self.emitting_side[e, hs]
         hit &= ~emitter
         E2 = 2 * len(el)
-        code = self._near_sides(xf)                                   # sorted (point, element, side) codes
+        code, te, ts = self._near_sides(xf, nf, lift[free], f[free])  # sorted (point, element, side) codes
+        # a point lying on another surface it faces (a sphere's pole or a torus resting on the floor):
+        # its rays into that surface's plane hit it at once (the origin, lifted along the point's own
+        # face, may lie just behind it)
+        into = (te[q] >= 0) & (dot(d.reshape(-1, 3), self.side_normal[np.maximum(te, 0), ts][q]) < 0)
+        if into.any():
+            he, hs, tt, hl = he.copy(), hs.copy(), tt.copy(), hl.copy()
+            he[into], hs[into], tt[into], hl[into] = te[q[into]], ts[q[into]], 0.0, False
+            e = np.maximum(he, 0)
+            hit = (he >= 0) & ~hl
+            emitter = hit & self.emitting_side[e, hs]
+            hit &= ~emitter
         ray_code = q * E2 + e * 2 + hs
         pos = np.minimum(np.searchsorted(code, ray_code), max(len(code) - 1, 0))
         near = hit & (code[pos] == ray_code) if len(code) else np.zeros(len(q), dtype=bool)
@@ -229,18 +240,40 @@ class Gather:
         error[free] = np.where(total > 0, np.sqrt(var + var_l) / np.maximum(total, 1e-300), 0.0)
         return H, valid, error, cast
 
-    def _near_sides(self, x):
+    def _near_sides(self, x, n=None, lift=None, faces=None):
         """Sorted codes point * 2E + element * 2 + side of the element sides near each point (the
         element's centroid within NEAR_FACTOR diameters) that face it, not edge-on, and are not small
-        emitters."""
+        emitters; and (N,) element (-1: none) and side of an opaque side each point touches: the point
+        lies in its plane (within eps) and inside it, faces it (normal n against the side's), and is
+        on another surface (`faces`: the point's face; `lift`: its geometric normal) that meets the
+        side's plane at an angle (coplanar surfaces are contacts.py's)."""
         el = self.elements
         q, e = self.near_index.within(x)
         h = dot(x[q] - el.centroid[e], el.normal[e])
         s = np.where(h > 0, 0, 1)
         # a point in (or within eps of) an element's plane does not see it: it lies on it, or on
-        # a surface touching it (contacts cover that)
-        ok = (np.abs(h) > 0.5 * self.rays.eps) & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
-        return np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
+        # a surface touching it (contacts cover that, or the touched sides below)
+        flat = np.abs(h) <= 0.5 * self.rays.eps
+        ok = ~flat & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
+        code = np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
+        te, ts = np.full(len(x), -1), np.zeros(len(x), dtype=np.int64)
+        if n is None or not flat.any():
+            return code, te, ts
+        q, e = q[flat], e[flat]
+        c = dot(n[q], el.normal[e])
+        s = np.where(c < 0, 0, 1)                           # the side whose normal opposes the point's
+        own = (faces[q] >= 0) & (el.face[e] == faces[q])
+        t = (~own & (np.abs(c) > 1e-6) & (np.abs(dot(lift[q], el.normal[e])) < 1 - 1e-7)
+             & ((s == 0) | self.has_back[e]) & ~self.emitting_side[e, s])
+        q, e, s = q[t], e[t], s[t]
+        if len(q):
+            corners, y = el.corners[e], x[q]
+            edge = np.roll(corners, -1, axis=1) - corners
+            w = np.einsum("nkj,nj->nk", np.cross(edge, y[:, None] - corners), el.normal[e])
+            scale = np.linalg.norm(edge, axis=2).max(axis=1)
+            inside = (w >= -1e-9 * scale[:, None] ** 2).all(axis=1)
+            te[q[inside]], ts[q[inside]] = e[inside], s[inside]
+        return code, te, ts
 
     def _near(self, x, n, o, key, rng, samples, seen_B=None):
         """Exact form factor x visible fraction x radiosity of the near element sides `key` (m,3) =

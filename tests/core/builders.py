@@ -52,6 +52,34 @@ class SceneBuilder:
                 out[name] = self.face(poly if outward else poly[::-1], rho, emission)
         return out
 
+    def uv_sphere(self, centre, r, segments=24, rings=12, rho=0.5, emission=0.0):
+        """A UV sphere (outward, sharing vertices; triangle fans at the poles, quads between, as
+        Blender's primitive): its poles lie at centre -/+ r along z. Returns its face indices."""
+        c = np.asarray(centre, float)
+        s = len(self.V)
+        phi = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+        theta = np.linspace(0, np.pi, rings + 1)[1:-1]                       # from the top, inner rings
+        self.V.append((c + (0, 0, r)).tolist())
+        for t in theta:
+            self.V.extend((c + r * np.stack([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi),
+                                             np.full(segments, np.cos(t))], 1)).tolist())
+        self.V.append((c - (0, 0, r)).tolist())
+        top, bottom = s, s + 1 + segments * len(theta)
+
+        def ring(k, i):
+            return s + 1 + k * segments + i % segments
+        polys = [[top, ring(0, i), ring(0, i + 1)] for i in range(segments)]
+        for k in range(len(theta) - 1):
+            polys += [[ring(k, i), ring(k + 1, i), ring(k + 1, i + 1), ring(k, i + 1)] for i in range(segments)]
+        polys += [[ring(len(theta) - 1, i), bottom, ring(len(theta) - 1, i + 1)] for i in range(segments)]
+        first = len(self.F)
+        for q in polys:
+            self.F.append(q)
+            self.rho.append(np.broadcast_to(rho, 3).tolist())
+            self.em.append(np.broadcast_to(emission, 3).tolist())
+            self.two.append(False)
+        return np.arange(first, len(self.F))
+
     def scene(self, lights=()):
         return Scene(np.array(self.V), self.F, np.array(self.rho), np.array(self.em), lights,
                      two_sided=np.array(self.two, dtype=bool))

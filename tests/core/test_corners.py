@@ -69,3 +69,21 @@ def test_side_scores_pick_the_side_that_sees_the_scene():
     s = side_scores(result)[g]
     assert (s[:, 0, 0] > s[:, 1, 0]).sum() >= 12       # top reaches the box more than the bottom does
     assert (s[:, 1, 1] == 0).all()                      # the bottom reaches nothing at all
+
+
+def test_smooth_sphere_resting_on_the_floor_reads_the_furnace_value_at_its_pole():
+    """A smooth UV sphere resting on a one-sided floor touches it at one vertex: the pole's corners lie
+    in the floor's plane and face it, their faces meet the floor at an angle (not a face contact), and
+    their rays, lifted along the tilted pole triangles, start just below the floor. They must read the
+    floor (B = 2 in this furnace), not the void under it (B = E = 1)."""
+    b = SceneBuilder()
+    b.grid(0, 2, 0, 2, 0.0, 6, rho=0.5, emission=1.0)
+    b.box((0, 0, 0), (2, 2, 2), rho=0.5, emission=1.0, outward=False, skip=("bottom",))
+    sphere = b.uv_sphere((1.0, 1.0, 0.3), 0.3, 24, 12, rho=0.5, emission=1.0)
+    scene = b.scene()
+    result = bake(scene, patch_size=0.25, solver="conjugate_gradient", tolerance=1e-7)
+    mesh = corner_mesh(scene, sphere, flat=False)
+    B, valid = corner_radiosity(result, mesh)
+    pole = mesh.corner_pos[:, 2] < 1e-9
+    assert pole.sum() == 24 and valid.all()
+    np.testing.assert_allclose(B, 2.0, rtol=0.01)
