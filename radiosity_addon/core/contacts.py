@@ -180,8 +180,7 @@ class Contacts:
         ok = ((fa != fb) & (np.abs(cd[a] - cd[b]) <= tol) & (np.einsum("ij,ij->i", n[a], n[b]) < -(1 - NORMAL_TOL))
               & (lo[fa] <= hi[fb] + tol).all(axis=1) & (lo[fb] <= hi[fa] + tol).all(axis=1))
         a, b = a[ok], b[ok]
-        twin = np.array([_same_polygon(sc.vertices[sc.faces[f]], sc.vertices[sc.faces[g]], tol)
-                         for f, g in zip(sf[a], sf[b])], dtype=bool)
+        twin = _same_polygons(sc, sf[a], sf[b], tol)
         a, b = a[~twin], b[~twin]
         if not len(a):
             return _empty()
@@ -196,8 +195,9 @@ class Contacts:
         pair = np.repeat(np.arange(len(fa)), na * nb)
         k = np.arange(len(pair)) - np.repeat(np.cumsum(na * nb) - na * nb, na * nb)
         ka, kb = k // nb[pair], k % nb[pair]
-        ta = np.array([tri[fa[p]][i] for p, i in zip(pair, ka)]).reshape(-1, 3)
-        tb = np.array([tri[fb[p]][i] for p, i in zip(pair, kb)]).reshape(-1, 3)
+        flat, first = _flat_triangles(sc)
+        ta = flat[first[fa[pair]] + ka].reshape(-1, 3)
+        tb = flat[first[fb[pair]] + kb].reshape(-1, 3)
         A, B = sc.vertices[ta], sc.vertices[tb]                        # (n,3,3)
         f = fa[pair]
         t, b = self._t[f], self._b[f]
@@ -213,7 +213,8 @@ class Contacts:
             return _empty()
         poly, cnt, pair, f = poly[keep], cnt[keep], pair[keep], f[keep]
         # 3-D corners of each piece on face a's plane, then the same piece in face b's frame
-        offset = np.einsum("ij,ij->i", sc.vertices[[sc.faces[x][0] for x in f]], sc.face_normal[f])
+        offset = np.einsum("ij,ij->i", sc.vertices[np.array([sc.faces[x][0] for x in f], dtype=np.int64)],
+                           sc.face_normal[f])
         P3 = (poly[..., :1] * self._t[f][:, None] + poly[..., 1:] * self._b[f][:, None]
               + offset[:, None, None] * sc.face_normal[f][:, None])
         g = fb[pair]
@@ -251,13 +252,28 @@ class Contacts:
         return pe, ps
 
 
-def _same_polygon(p, q, tol):
-    """True when polygons p, q (n,3) have the same corners (any order): one face modelled back to
-    back with its copy (a two-sided sheet), not two objects touching."""
-    if len(p) != len(q):
-        return False
-    d = np.linalg.norm(p[:, None] - q[None], axis=2)
-    return bool((d.min(axis=1) <= tol).all() and (d.min(axis=0) <= tol).all())
+def _same_polygons(scene, f, g, tol):
+    """(len(f),) bool: faces f[i] and g[i] have the same corners (any order): one face modelled back
+    to back with its copy (a two-sided sheet), not two objects touching."""
+    out = np.zeros(len(f), dtype=bool)
+    nf = np.array([len(scene.faces[x]) for x in f], dtype=np.int64)
+    ng = np.array([len(scene.faces[x]) for x in g], dtype=np.int64)
+    for k in np.unique(nf[nf == ng]):
+        sel = np.flatnonzero((nf == k) & (ng == k))
+        P = scene.vertices[np.array([scene.faces[x] for x in f[sel]], dtype=np.int64)]      # (m,k,3)
+        Q = scene.vertices[np.array([scene.faces[x] for x in g[sel]], dtype=np.int64)]
+        d = np.linalg.norm(P[:, :, None] - Q[:, None], axis=3)                            # (m,k,k)
+        out[sel] = (d.min(axis=2) <= tol).all(axis=1) & (d.min(axis=1) <= tol).all(axis=1)
+    return out
+
+
+def _flat_triangles(scene):
+    """((T,3) vertex indices of every face's triangles, (n_faces,) index of each face's first)."""
+    tri = scene.face_triangles
+    counts = np.array([len(t) for t in tri], dtype=np.int64)
+    flat = np.concatenate([np.asarray(t, dtype=np.int64).reshape(-1, 3) for t in tri]) if len(tri) else \
+        np.zeros((0, 3), dtype=np.int64)
+    return flat, np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
 
 
 def pocket_irradiance(scene, faces, sides, partner_faces, partner_sides):
