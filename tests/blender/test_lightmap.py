@@ -260,12 +260,12 @@ def test_density_sizes_each_image(addon):
     bpy.ops.object.light_add(type="SUN")
     addon.output = "TEXTURE"
     addon.lightmap_sizing = "DENSITY"
-    addon.lightmap_density = 24.0
+    addon.lightmap_density = 16.0
     addon.quality = "PREVIEW"
     select_only(small, big)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    assert tuple(bpy.data.images["Small Radiosity"].size) == (24, 24)
-    assert tuple(bpy.data.images["Big Radiosity"].size) == (96, 96)
+    assert tuple(bpy.data.images["Small Radiosity"].size) == (16, 16)
+    assert tuple(bpy.data.images["Big Radiosity"].size) == (64, 64)
 
 
 def _state(obj):
