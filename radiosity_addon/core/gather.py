@@ -14,13 +14,17 @@ the side n points to):
    more, which 256 rays would see only about 4 times, an estimate that errs by about half its
    value (spatial.SphereIndex finds them all, whether rays hit them or not); instead the element
    contributes its exact point-to-polygon form factor times its visible
-   fraction (NEAR_SAMPLES shadow rays, ratio estimator) times its radiosity. The rays that hit
+   fraction (NEAR_SAMPLES shadow rays per pass, ratio estimator, its variance in the adaptive
+   error: a partly hidden element gets more where its samples disagree; elements wholly below the
+   point's horizon are skipped) times its radiosity. The rays that hit
    neither a near element nor a small emitter estimate the rest: their mean value times the share
    of the hemisphere that 2. and 4. leave. This removes the noise of crevices, corners and contacts, where nearby surfaces
    fill much of the hemisphere, and a closed scene of uniform radiosity reads exactly that
    radiosity at every point.
 Points on a face side (faces given) that touch another side face to face (contacts) see only that
-side: they read the pocket's exact irradiance (contacts.pocket_irradiance), dark unless both emit. A point is *invalid* when more than half of its rays
+side: they read the pocket's exact irradiance (contacts.pocket_irradiance), dark unless both emit.
+A point lying on the front of another surface it touches at an angle (a sphere's pole on the floor)
+has its rays into that surface's plane hit that surface at once. A point is *invalid* when more than half of its rays
 reach the back of one-sided faces: it lies inside an object, and its value means nothing.
 """
 import os
@@ -40,10 +44,13 @@ from .spatial import SphereIndex
 from .tracing import dot
 
 NEAR_FACTOR = 3.0
-NEAR_SAMPLES = 8
+NEAR_SAMPLES = 2
 #: a near side read by at least this many gather rays takes its radiosity where they hit it
 #: (NearRadiosity): the surfaces next to a crease or a contact, which fill much of the hemisphere
 MIN_HITS = 4
+#: a point lying on an element's plane touches its front if its normal is this close to the opposite
+#: of the front's (a tangent contact: a sphere's pole, the bottom ring of a torus on the floor)
+TOUCH_COS = 0.99
 MAX_READS = 8
 BLOCK = 1024          # points per batch at the first pass
 #: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
@@ -242,8 +249,8 @@ class Gather:
 
     def _near_sides(self, x, n=None, lift=None, faces=None):
         """Sorted codes point * 2E + element * 2 + side of the element sides near each point (the
-        element's centroid within NEAR_FACTOR diameters) that face it, not edge-on, and are not small
-        emitters; and (N,) element (-1: none) and side of an opaque side each point touches: the point
+        element's centroid within NEAR_FACTOR diameters) that face it, not edge-on, partly above its
+        horizon (normals n), and are not small emitters; and (N,) element (-1: none) and side of an opaque side each point touches: the point
         lies in its plane (within eps) and inside it, faces it (normal n against the side's), and is
         on another surface (`faces`: the point's face; `lift`: its geometric normal) that meets the
         side's plane at an angle (coplanar surfaces are contacts.py's)."""
@@ -255,17 +262,26 @@ class Gather:
         # a surface touching it (contacts cover that, or the touched sides below)
         flat = np.abs(h) <= 0.5 * self.rays.eps
         ok = ~flat & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
+        if n is not None and ok.any():
+            # sides wholly below the point's horizon have a zero form factor (the neighbours on a
+            # convex surface, the floor under a rug): nothing to gather, no visibility to sample
+            k = np.flatnonzero(ok)
+            above = np.einsum("nkj,nj->nk", el.corners[e[k]] - x[q[k], None], n[q[k]]) > 0
+            ok[k[~above.any(axis=1)]] = False
         code = np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
         te, ts = np.full(len(x), -1), np.zeros(len(x), dtype=np.int64)
         if n is None or not flat.any():
             return code, te, ts
         q, e = q[flat], e[flat]
-        c = dot(n[q], el.normal[e])
-        s = np.where(c < 0, 0, 1)                           # the side whose normal opposes the point's
+        # a tangent contact: the point's normal against the front of the other surface. (The back of
+        # a two-sided neighbour on the point's own smooth surface looks the same from its shared
+        # vertex, so backs are never touched: a sphere resting on a flipped two-sided plane keeps
+        # the plain rays.)
         own = (faces[q] >= 0) & (el.face[e] == faces[q])
-        t = (~own & (np.abs(c) > 1e-6) & (np.abs(dot(lift[q], el.normal[e])) < 1 - 1e-7)
-             & ((s == 0) | self.has_back[e]) & ~self.emitting_side[e, s])
-        q, e, s = q[t], e[t], s[t]
+        t = (~own & (dot(n[q], el.normal[e]) < -TOUCH_COS) & (np.abs(dot(lift[q], el.normal[e])) < 1 - 1e-7)
+             & ~self.emitting_side[e, 0])
+        q, e = q[t], e[t]
+        s = np.zeros(len(q), dtype=np.int64)
         if len(q):
             corners, y = el.corners[e], x[q]
             edge = np.roll(corners, -1, axis=1) - corners

@@ -52,7 +52,7 @@ class SceneBuilder:
                 out[name] = self.face(poly if outward else poly[::-1], rho, emission)
         return out
 
-    def uv_sphere(self, centre, r, segments=24, rings=12, rho=0.5, emission=0.0):
+    def uv_sphere(self, centre, r, segments=24, rings=12, rho=0.5, emission=0.0, two_sided=False):
         """A UV sphere (outward, sharing vertices; triangle fans at the poles, quads between, as
         Blender's primitive): its poles lie at centre -/+ r along z. Returns its face indices."""
         c = np.asarray(centre, float)
@@ -77,7 +77,7 @@ class SceneBuilder:
             self.F.append(q)
             self.rho.append(np.broadcast_to(rho, 3).tolist())
             self.em.append(np.broadcast_to(emission, 3).tolist())
-            self.two.append(False)
+            self.two.append(two_sided)
         return np.arange(first, len(self.F))
 
     def scene(self, lights=()):

@@ -2,7 +2,7 @@
 lines, checked on a furnace with every kind of contact and on a lit room's creases."""
 import numpy as np
 
-from radiosity_addon.core import PointLight, bake
+from radiosity_addon.core import PointLight, Sky, bake
 from radiosity_addon.core.corners import corner_radiosity, gather_points, side_scores
 
 from .builders import SceneBuilder, corner_mesh
@@ -87,3 +87,23 @@ def test_smooth_sphere_resting_on_the_floor_reads_the_furnace_value_at_its_pole(
     pole = mesh.corner_pos[:, 2] < 1e-9
     assert pole.sum() == 24 and valid.all()
     np.testing.assert_allclose(B, 2.0, rtol=0.01)
+
+
+def test_two_sided_smooth_sphere_reads_its_outside_at_every_vertex():
+    """A two-sided smooth UV sphere under a point lamp and a uniform sky L, nothing else: each lit
+    corner reads rho (pi L + P cos / (4 pi d^2)) with its smooth normal (a convex surface sees
+    nothing of itself, all of the sky). The
+    corners' gather points sit on their vertices, in the planes of the neighbouring faces: those
+    neighbours' backs (the dark inside) must not be taken for a surface the point rests on."""
+    b = SceneBuilder()
+    sphere = b.uv_sphere((0.0, 0.0, 0.0), 0.5, 24, 12, rho=0.5, two_sided=True)
+    lamp, P = np.array([0.3, 0.2, 2.0]), 40.0
+    result = bake(b.scene([PointLight(lamp, (P, P, P)), Sky((0.2, 0.2, 0.2))]), patch_size=0.2)
+    mesh = corner_mesh(result.scene, sphere, flat=False)
+    B, valid = corner_radiosity(result, mesh)
+    d = lamp - mesh.corner_pos
+    r = np.linalg.norm(d, axis=1)
+    cos = np.einsum("ij,ij->i", d / r[:, None], mesh.corner_normal)
+    lit = cos > 0.3
+    assert lit.sum() > 100 and valid.all()
+    np.testing.assert_allclose(B[lit, 0], 0.5 * (np.pi * 0.2 + P * cos[lit] / (4 * np.pi * r[lit] ** 2)), rtol=0.02)
