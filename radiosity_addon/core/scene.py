@@ -22,7 +22,7 @@ import numpy as np
 
 
 from .errors import InvalidScene, RadiosityWarning
-from .geometry import is_convex_2d, newell_normal, project_2d, triangulate_2d
+from .geometry import plane_basis, project_2d, triangulate_2d
 from .lights import validate_lights
 
 #: Vertices may deviate from their face's plane by this fraction of the face's size; the face is
@@ -73,44 +73,66 @@ class Scene:
 
     # ------------------------------------------------------------------ geometry per face
     def _face_geometry(self):
+        """Normals, areas, convexity and triangles of every face, batched over faces of one vertex
+        count (a 100k-face mesh in about a second); non-convex or bent faces are triangulated one
+        by one. The first face (in order) that fails a check is reported."""
         nf = len(self.faces)
         self.face_normal = np.zeros((nf, 3))
         self.face_area = np.zeros(nf)
         self.face_convex = np.zeros(nf, dtype=bool)
-        self.face_triangles = []
+        planar = np.zeros(nf, dtype=bool)
         min_area = (self.scale * 1e-9) ** 2
-        bent = []
+        sizes = np.fromiter((len(idx) for idx in self.faces), dtype=np.int64, count=nf)
+        problems = []                          # (face, message) of the first failure in each group
+        for k in np.unique(sizes):
+            fs = np.flatnonzero(sizes == k)
+            idx = np.array([self.faces[f] for f in fs], dtype=np.int64)           # (m,k)
+            poly = self.vertices[idx]                                             # (m,k,3)
+            nvec = np.cross(poly, np.roll(poly, -1, axis=1)).sum(axis=1)
+            twice = np.linalg.norm(nvec, axis=1)
+            area = 0.5 * twice
+            degenerate = ~(area > min_area)
+            normal = nvec / np.where(degenerate, 1.0, twice)[:, None]
+            size = np.ptp(poly, axis=1).max(axis=1)
+            dev = np.abs(np.einsum("mkj,mj->mk", poly - poly.mean(axis=1, keepdims=True), normal)).max(axis=1)
+            bad = np.flatnonzero(degenerate | (dev > NONPLANAR_LIMIT * size))
+            if bad.size:
+                f, i = fs[bad[0]], bad[0]
+                problems.append((f, f"face {f} is degenerate (area {area[i]:.3g} m^2); remove it before baking"
+                                 if degenerate[i] else
+                                 f"face {f} is not planar: a vertex lies {dev[i]:.3g} m off its plane (face size "
+                                 f"{size[i]:.3g} m); triangulate non-planar faces before baking"))
+                continue
+            self.face_normal[fs] = normal
+            self.face_area[fs] = area
+            planar[fs] = dev <= PLANARITY_TOLERANCE * size
+            if k == 3:
+                self.face_convex[fs] = planar[fs]
+                continue
+            t, b = plane_basis(normal)
+            p2 = np.stack([np.einsum("mkj,mj->mk", poly, t), np.einsum("mkj,mj->mk", poly, b)], axis=2)  # (m,k,2)
+            o, a, c = p2, np.roll(p2, -1, axis=1), np.roll(p2, -2, axis=1)
+            turn = (a[..., 0] - o[..., 0]) * (c[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (c[..., 0] - o[..., 0])
+            scale2 = np.ptp(p2, axis=1).max(axis=1) ** 2
+            self.face_convex[fs] = planar[fs] & (turn >= -1e-12 * scale2[:, None]).all(axis=1)
+        if problems:
+            raise InvalidScene(min(problems)[1])
+        self.face_triangles = []
+        fans = {}
         for f, idx in enumerate(self.faces):
-            poly = self.vertices[idx]
-            nvec = newell_normal(poly)
-            twice_area = np.linalg.norm(nvec)
-            area = 0.5 * twice_area
-            if not area > min_area:
-                raise InvalidScene(f"face {f} is degenerate (area {area:.3g} m^2); remove it before baking")
-            normal = nvec / twice_area
-            size = float(np.ptp(poly, axis=0).max())
-            dev = np.abs((poly - poly.mean(axis=0)) @ normal).max()
-            if dev > NONPLANAR_LIMIT * size:
-                raise InvalidScene(
-                    f"face {f} is not planar: a vertex lies {dev:.3g} m off its plane (face size "
-                    f"{size:.3g} m); triangulate non-planar faces before baking")
-            planar = dev <= PLANARITY_TOLERANCE * size
-            if not planar:
-                bent.append(f)
-            self.face_normal[f] = normal
-            self.face_area[f] = area
-            p2 = project_2d(poly, normal)
-            self.face_convex[f] = planar and (len(idx) == 3 or is_convex_2d(p2))
             if self.face_convex[f]:
-                tri = np.stack([np.zeros(len(idx) - 2, int), np.arange(1, len(idx) - 1),
-                                np.arange(2, len(idx))], axis=1)
+                k = len(idx)
+                if k not in fans:
+                    fans[k] = np.stack([np.zeros(k - 2, int), np.arange(1, k - 1), np.arange(2, k)], axis=1)
+                tri = fans[k]
             else:
                 try:
-                    tri = triangulate_2d(p2)
+                    tri = triangulate_2d(project_2d(self.vertices[idx], self.face_normal[f]))
                 except ValueError:
                     raise InvalidScene(f"face {f} is self-intersecting; fix it before baking") from None
             self.face_triangles.append(idx[tri])
-        if bent:
+        bent = np.flatnonzero(~planar)
+        if bent.size:
             warnings.warn(f"{len(bent)} slightly non-planar face(s) (first: face {bent[0]}) were split into "
                           "triangles", RadiosityWarning, stacklevel=3)
 
