@@ -78,6 +78,18 @@ def polygon_area(poly, count):
     return 0.5 * np.where(live, _cross2(p[..., 0], p[..., 1], q[..., 0], q[..., 1]), 0.0).sum(axis=1)
 
 
+def _row_ids(*cols):
+    """(N,) int64 id of each row of the integer columns, numbered in lexicographic row order (what
+    np.unique(np.column_stack(cols), axis=0, return_inverse=True) gives, with 1-D sorts only)."""
+    key = np.zeros(len(cols[0]), dtype=np.int64)
+    for c in cols:
+        values, rank = np.unique(c, return_inverse=True)
+        # renumbered after every column: the key stays below rows^2, far from overflowing
+        values, key = np.unique(key * len(values) + rank.ravel(), return_inverse=True)
+        key = key.ravel()
+    return key
+
+
 def _pairs_in_runs(run_a, run_b):
     """All index pairs (i, j) with run_a[i] == run_b[j]."""
     oa, ob = np.argsort(run_a, kind="stable"), np.argsort(run_b, kind="stable")
@@ -154,7 +166,7 @@ class Contacts:
         found = []
         for shift in (0.0, 0.5):                      # bins of 2 tol at two offsets: any pair within
             dkey = np.floor(cd / (2 * tol) + shift).astype(np.int64)     # tol shares one of them
-            group = np.unique(np.column_stack([nkey, dkey]), axis=0, return_inverse=True)[1].ravel()
+            group = _row_ids(nkey[:, 0], nkey[:, 1], nkey[:, 2], dkey)
             counts = np.bincount(group)
             has_a = np.bincount(group[orient], minlength=len(counts)) > 0
             has_b = np.bincount(group[~orient], minlength=len(counts)) > 0
@@ -168,13 +180,16 @@ class Contacts:
             k = np.arange(len(owner)) - np.repeat(np.cumsum(rep) - rep, rep)
             gu = cu0[owner] + k // nv[owner]
             gv = cv0[owner] + k % nv[owner]
-            run = np.unique(np.column_stack([group[owner], gu, gv]), axis=0, return_inverse=True)[1].ravel()
+            run = _row_ids(group[owner], gu, gv)
             a_sel, b_sel = orient[owner], ~orient[owner]
             i, j = _pairs_in_runs(run[a_sel], run[b_sel])
             found.append(np.column_stack([owner[a_sel][i], owner[b_sel][j]]))
         if not found:
             return _empty()
-        pairs = np.unique(np.concatenate(found), axis=0)
+        pairs = np.concatenate(found)
+        width = int(pairs[:, 1].max()) + 1
+        key = np.unique(pairs[:, 0] * width + pairs[:, 1])
+        pairs = np.column_stack([key // width, key % width])
         a, b = pairs[:, 0], pairs[:, 1]
         fa, fb = sf[a], sf[b]
         ok = ((fa != fb) & (np.abs(cd[a] - cd[b]) <= tol) & (np.einsum("ij,ij->i", n[a], n[b]) < -(1 - NORMAL_TOL))
