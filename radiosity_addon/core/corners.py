@@ -141,7 +141,16 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None)
 
 def side_scores(result):
     """(F,2,2) per face and side: [share of its light reaching another connected region, share
-    reaching anything], area-weighted over the face's elements (0 for a side that does not exist)."""
+    reaching anything], area-weighted over the face's elements (0 for a side that does not exist).
+    Computed once per result (a pass over the whole transport matrix)."""
+    cached = getattr(result, "_side_scores", None)
+    if cached is not None:
+        return cached
+    result._side_scores = out = _side_scores(result)
+    return out
+
+
+def _side_scores(result):
     scene, el, lay = result.scene, result.elements, result.layout
     F = result.transport.F
     region = regions(scene)[lay.face]
