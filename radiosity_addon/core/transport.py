@@ -131,10 +131,16 @@ def symmetrize(F, area, block=1024):
     of G_ij, so the inverse-variance mean trusts the smaller patch, whose rays hit the bigger one
     often: G_ij = A_i A_j (F_ij + F_ji) / (A_i + A_j). For equal areas this is the plain mean."""
     a = area.astype(np.float32)
-    S = F + F.T
-    for s in range(0, len(a), block):
-        t = min(len(a), s + block)
-        np.multiply(S[s:t], a[None, :] / (a[s:t, None] + a[None, :]), out=F[s:t])
+    P = len(a)
+    for s in range(0, P, block):                     # block pairs (I, J >= I): no second P x P array
+        t = min(P, s + block)
+        for u in range(s, P, block):
+            v = min(P, u + block)
+            S = F[s:t, u:v] + F[u:v, s:t].T
+            w = a[None, u:v] / (a[s:t, None] + a[None, u:v])            # A_j / (A_i + A_j)
+            np.multiply(S, w, out=F[s:t, u:v])
+            if u != s:
+                F[u:v, s:t] = (S * (1 - w)).T
     return F
 
 
