@@ -4,8 +4,9 @@
     .venv/bin/python bench/plot_corners.py --measure SCENE --label NAME [--set KEY=VALUE ...]
 
 Drawing needs only matplotlib and the CSVs in docs/bench/: cycles_curve_<scene>.csv (bench/cycles_curve.py,
-Cycles with adaptive sampling on and off, 16-4096 samples) and corners_<scene>.csv (the add-on's points,
-written by --measure). One panel per scene, log-log, noise-corrected per-corner rms error ('corrected')
+Cycles with adaptive sampling on and off, 16-4096 samples), corners_<scene>.csv (the add-on's points,
+written by --measure) and, where present, cycles_samerun_<scene>.csv (the Cycles curve that
+bench/bench_scenes.py measured in the same run as an add-on bake: both under the same load). One panel per scene, log-log, noise-corrected per-corner rms error ('corrected')
 against wall-clock seconds; the furnace panel is drawn when its CSVs exist.
 
 --measure runs bench/bench_scenes.py's run_scene (the add-on bake through bpy.ops.radiosity.bake,
@@ -119,7 +120,7 @@ def measure(scene, label, settings):
 
 
 #: marker of the add-on's points by label (others: "P")
-MARKERS = {"FINAL (default)": "D", "PREVIEW": "v", "gather 0.02": "^"}
+MARKERS = {"FINAL (default)": "D", "PREVIEW": "v", "gather 0.02": "^", "FINAL (same run as Cycles)": "d"}
 
 
 def plot(path=FIGURE):
@@ -146,6 +147,12 @@ def plot(path=FIGURE):
                         for t, e, n in pts:
                             ax.annotate(f"{n}", (t, 100 * e), textcoords="offset points", xytext=(4, 2),
                                         fontsize=7, color="0.45")
+        same = os.path.join(DOCS_BENCH, f"cycles_samerun_{scene}.csv")
+        if os.path.exists(same):        # Cycles measured in the same run as an add-on bake (bench_scenes.py)
+            pts = sorted((float(r["seconds"]), float(r["corrected"])) for r in read_rows(same)
+                         if r["adaptive"] == "False" and float(r["corrected"]) > 0)
+            ax.plot([p[0] for p in pts], [100 * p[1] for p in pts], "x:", color="tab:blue", ms=5,
+                    label="Cycles, adaptive off, same run")
         if os.path.exists(corners_csv(scene)):
             for r in read_rows(corners_csv(scene)):
                 if r["corrected"]:
