@@ -138,11 +138,7 @@ class Contacts:
         sc = self.scene
         tol = self.tol
         n = sc.face_normal[sf] * np.where(ss == 1, -1.0, 1.0)[:, None]
-        sizes = np.array([len(f) for f in sc.faces])
-        verts = [sc.vertices[f] for f in sc.faces]
-        centre = np.array([v.mean(axis=0) for v in verts])
-        lo = np.array([v.min(axis=0) for v in verts])
-        hi = np.array([v.max(axis=0) for v in verts])
+        centre, lo, hi = _face_boxes(sc)
         d = np.einsum("ij,ij->i", n, centre[sf])
         ax = np.abs(n).argmax(axis=1)
         sgn = np.sign(n[np.arange(len(n)), ax])
@@ -280,6 +276,18 @@ def _same_polygons(scene, f, g, tol):
         d = np.linalg.norm(P[:, :, None] - Q[:, None], axis=3)                            # (m,k,k)
         out[sel] = (d.min(axis=2) <= tol).all(axis=1) & (d.min(axis=1) <= tol).all(axis=1)
     return out
+
+
+def _face_boxes(scene):
+    """(centre, lo, hi) (F,3) of every face's vertices, batched over faces of one vertex count."""
+    nf = scene.n_faces
+    centre, lo, hi = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros((nf, 3))
+    sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=nf)
+    for k in np.unique(sizes):
+        fs = np.flatnonzero(sizes == k)
+        v = scene.vertices[np.array([scene.faces[f] for f in fs], dtype=np.int64)]       # (m,k,3)
+        centre[fs], lo[fs], hi[fs] = v.mean(axis=1), v.min(axis=1), v.max(axis=1)
+    return centre, lo, hi
 
 
 def _flat_triangles(scene):

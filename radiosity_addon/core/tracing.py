@@ -15,6 +15,7 @@ front of its twin instead.
 """
 import numpy as np
 
+from .contacts import _row_ids
 from .rays import make_tracer
 
 
@@ -92,16 +93,26 @@ def twins(scene):
     """(F,) index of the face with the same corners and the opposite normal (a one-sided face's
     back-to-back copy), or -1."""
     tol = 1e-6 * scene.scale
-    out = np.full(scene.n_faces, -1, dtype=np.int64)
-    groups = {}
-    for f, idx in enumerate(scene.faces):       # a dict of corner sets: one pass, no pairwise test
-        key = tuple(sorted(map(tuple, np.round(scene.vertices[idx] / tol).astype(np.int64).tolist())))
-        groups.setdefault(key, []).append(f)
-    for faces in groups.values():
-        if len(faces) == 2 and not scene.two_sided[faces].any():
-            a, b = faces
-            if scene.face_normal[a] @ scene.face_normal[b] < -0.999:
-                out[a], out[b] = b, a
+    nf = scene.n_faces
+    out = np.full(nf, -1, dtype=np.int64)
+    r = np.round(scene.vertices / tol).astype(np.int64)
+    position = _row_ids(r[:, 0], r[:, 1], r[:, 2])                 # vertices at one place share an id
+    sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=nf)
+    key = np.zeros(nf, dtype=np.int64)
+    base = 0
+    for k in np.unique(sizes):                                     # faces with the same corner set
+        fs = np.flatnonzero(sizes == k)
+        corners = np.sort(position[np.array([scene.faces[f] for f in fs], dtype=np.int64)], axis=1)
+        ids = _row_ids(*corners.T)
+        key[fs] = base + ids
+        base += int(ids.max()) + 1
+    order = np.argsort(key, kind="stable")
+    _, first, count = np.unique(key[order], return_index=True, return_counts=True)
+    pair = first[count == 2]
+    a, b = order[pair], order[pair + 1]
+    ok = ~scene.two_sided[a] & ~scene.two_sided[b] & (np.einsum("ij,ij->i", scene.face_normal[a],
+                                                                  scene.face_normal[b]) < -0.999)
+    out[a[ok]], out[b[ok]] = b[ok], a[ok]
     return out
 
 
