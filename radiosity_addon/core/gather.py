@@ -174,7 +174,10 @@ class Gather:
         # a point lying on another surface it faces (a sphere's pole or a torus resting on the floor):
         # its rays into that surface's plane hit it at once (the origin, lifted along the point's own
         # face, may lie just behind it)
-        into = (te[q] >= 0) & (dot(d.reshape(-1, 3), self.side_normal[np.maximum(te, 0), ts][q]) < 0)
+        tr = np.flatnonzero(te[q] >= 0)                             # rays of touching points
+        into = np.zeros(len(q), dtype=bool)
+        if tr.size:
+            into[tr] = dot(d.reshape(-1, 3)[tr], self.side_normal[te[q[tr]], ts[q[tr]]]) < 0
         if into.any():
             he, hs, tt, hl = he.copy(), hs.copy(), tt.copy(), hl.copy()
             he[into], hs[into], tt[into], hl[into] = te[q[into]], ts[q[into]], 0.0, False
