@@ -154,10 +154,33 @@ def chosen_sides(result, extracted, part, override="AUTO"):
 UNSHOWN_TARGET = 0.1
 
 
+#: an unshown side whose light reaches other objects for at most this share (area-weighted) and that
+#: no light reaches directly is an object's inside (or a side facing nothing): it shows its patches
+ENCLOSED_SHARE = 0.01
+
+
+def _enclosed(result, extracted, part, side):
+    """True when the part's `side` sees essentially only its own object (side_scores: the share of
+    its light reaching another connected region at most ENCLOSED_SHARE) and gets no direct light:
+    the inside of a closed mesh, a room's outside. Its values are smooth there, so the patch
+    radiosity stands in for a gather."""
+    faces, fside = _side_faces(extracted, part, side)
+    ok = faces >= 0
+    if not ok.any():
+        return True
+    w = part.poly_area[ok]
+    other = side_scores(result)[faces[ok], fside[ok], 0]
+    if (other * w).sum() > ENCLOSED_SHARE * w.sum():
+        return False
+    direct = face_side_means(result.direct_irradiance, result.patches, extracted.scene.n_faces)
+    return not (direct[faces[ok], fside[ok]] > 0).any()
+
+
 def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None):
     """{side: (L,3) radiance B/pi per corner} for the sides baked (0; and 1 when two-sided).
     NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH". sides: chosen_sides(), if
-    known: a side that no polygon shows is gathered in one pass (UNSHOWN_TARGET)."""
+    known: a side that no polygon shows is gathered to UNSHOWN_TARGET, or shows its patch values
+    where it is an object's inside (_enclosed)."""
     out = {}
     baked = (0, 1) if extracted.two_sided else (0,)
     for k, side in enumerate(baked):
@@ -166,12 +189,19 @@ def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, p
             sub = lambda f, m, k=k: progress((k + f) / len(baked), m)
         if mode == "PATCH" and part.matches_original:      # (a changed topology is always gathered)
             out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
+            if sub is not None:
+                sub(1.0, "patch values")
             continue
         mesh = part.corner_mesh()
         if side == 1 and part.matches_original:
             faces, _ = _side_faces(extracted, part, 1)
             mesh = type(mesh)(**{**mesh.__dict__, "poly_face": faces})
         unshown = sides is not None and not (np.asarray(sides) == side).any()
+        if unshown and part.matches_original and _enclosed(result, extracted, part, side):
+            out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
+            if sub is not None:
+                sub(1.0, "patch values (inside)")
+            continue
         B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub,
                                 target_error=UNSHOWN_TARGET if unshown else None)
         out[side] = B / np.pi
