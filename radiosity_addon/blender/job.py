@@ -58,7 +58,8 @@ class Job:
         self.lightmap_pack = settings.lightmap_pack
         self.lightmap_save = settings.lightmap_directory if settings.lightmap_save else None
         self.lightmap_depth = settings.lightmap_depth
-        self.images = []                 # per Layout: ((H,W,3) radiance B/pi, stats), from run()
+        self.lightmap_atlas = settings.lightmap_atlas        # one image ATLAS_NAME for all the objects
+        self.images = []                 # [(image name, (H,W,3) radiance B/pi, warnings)] from run()
 
     def _capture(self, radiosity, patches):
         """Core preview callback (worker thread): keep a copy at most 4 times a second."""
@@ -108,14 +109,32 @@ class Job:
         return out
 
     def _texel_values(self, progress):
-        """Lightmap of every target object (worker thread): texels on the side its attribute shows."""
-        out = []
+        """Lightmap of every target object, or their atlas (worker thread): texels on the side its
+        attribute shows. Returns [(image name, (H,W,3) radiance B/pi, warnings)]."""
+        out, n = [], len(self.lightmaps)
+        atlas = lightmap.Atlas(self.lightmaps[0].size) if self.lightmap_atlas and self.lightmaps else None
+        owner, notes = {}, []                 # (atlas) mesh -> the first object baked on it
         for k, lay in enumerate(self.lightmaps):
             sub = None if progress is None else Progress(
-                lambda f, m, k=k, name=lay.name: progress((k + f) / len(self.lightmaps), f"texels of '{name}': {m}"))
+                lambda f, m, k=k, name=lay.name: progress((k + f) / n, f"texels of '{name}': {m}"))
+            if atlas is not None and lay.mesh in owner:      # a linked duplicate: the same UVs, the same texels
+                notes.append(f"'{lay.name}' shares its mesh with '{owner[lay.mesh]}': in '{lay.image}' both "
+                             f"use the same texels, which show '{owner[lay.mesh]}'")
+                continue
+            owner[lay.mesh] = lay.name
             sides = chosen_sides(self.result, self.extracted, lay.part, self.side_override.get(lay.name, "AUTO"))
-            out.append(lightmap.texel_values(self.result, self.extracted, lay, sides, progress=sub,
-                                             **self.lightmap_options))
+            if atlas is None:
+                rgb, stats = lightmap.texel_values(self.result, self.extracted, lay, sides, progress=sub,
+                                                   **self.lightmap_options)
+                out.append((lay.image, rgb, _overlap_notes(lay.name, stats)))
+            else:
+                tx, values, stats = lightmap.object_texels(self.result, self.extracted, lay, sides, progress=sub,
+                                                           **self.lightmap_options)
+                atlas.add(lay.name, tx, values)
+                notes.extend(_overlap_notes(lay.name, stats))
+                del tx
+        if atlas is not None:
+            out.append((lightmap.ATLAS_NAME, atlas.image(self.lightmap_options["margin"]), notes + atlas.notes()))
         return out
 
     def discard(self):
@@ -125,8 +144,8 @@ class Job:
     def _write_images(self, context):
         """The lightmap images (main thread); returns their names and warnings."""
         names, notes = [], []
-        for lay, (rgb, stats) in zip(self.lightmaps, self.images):
-            image = lightmap.write_image(lightmap.image_name(bpy.data.objects[lay.name]), rgb)
+        for name, rgb, warned in self.images:
+            image = lightmap.write_image(name, rgb)
             if self.lightmap_save is not None:
                 try:
                     lightmap.save_exr(image, context.scene, self.lightmap_save, self.lightmap_depth)
@@ -134,9 +153,7 @@ class Job:
                     notes.append(f"'{image.name}' not saved: {exc}")
             if self.lightmap_pack:
                 image.pack()
-            if stats["overlaps"]:
-                notes.append(f"'{lay.name}': {stats['overlaps']} texel(s) of the UV map '{lightmap.UV_NAME}' are "
-                             "covered by overlapping islands (they show one of them)")
+            notes.extend(warned)
             names.append(image.name)
         return names, notes
 
@@ -161,7 +178,8 @@ class Job:
         self.detail_report = _detail_report(r, ex) if self.attribute else None
         if self.show_in_viewport:
             if images:
-                bare = lightmap.show_texture_preview(context, [bpy.data.objects[lay.name] for lay in self.lightmaps])
+                bare = lightmap.show_texture_preview(context, [bpy.data.objects[lay.name] for lay in self.lightmaps],
+                                                     {lay.name: lay.image for lay in self.lightmaps})
                 if bare and context.screen is not None:
                     self.warnings.append("No material with nodes on " + ", ".join(f"'{n}'" for n in bare[:5])
                                          + ": solid viewports cannot show their lightmap")
@@ -170,8 +188,9 @@ class Job:
                 show_preview(context)
         s = r.stats
         shared = len(ex.targets) - len(written) if self.attribute else 0
-        summary = (f"Baked {len(written) if self.attribute else len(images)} object(s): {s['n_patches']} patches "
-                   f"in {self.seconds:.1f} s, {s['iterations']} iterations, residual {s['residual']:.1e}"
+        baked = len(written) if self.attribute else len(self.lightmaps)
+        summary = (f"Baked {baked} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
+                   f"{s['iterations']} iterations, residual {s['residual']:.1e}"
                    + ("" if s["converged"] else " (NOT converged)")
                    + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else "")
                    + (f"; lightmaps: {', '.join(images[:3])}" + (" ..." if len(images) > 3 else "") if images else ""))
@@ -185,6 +204,13 @@ class Job:
         rs["_last_attribute"] = self.attribute_name       # what Render with Baked Light shows
         rs["_last_two_sided"] = bool(ex.two_sided)
         return summary
+
+
+def _overlap_notes(name, stats):
+    if not stats["overlaps"]:
+        return []
+    return [f"'{name}': {stats['overlaps']} texel(s) of the UV map '{lightmap.UV_NAME}' are covered by "
+            "overlapping islands (they show one of them)"]
 
 
 def _detail_report(result, extracted):
@@ -285,7 +311,7 @@ def prepare(context, objects=None):
         _check_size(context, settings)
         if texture:     # (before the extraction: the evaluated meshes then carry the new UV layer)
             sizes = lightmap.check(targets, settings, settings.lightmap_samples)
-            created = lightmap.prepare_uv(targets, sizes, settings.lightmap_margin)
+            created = lightmap.prepare_uv(targets, sizes, settings.lightmap_margin, atlas=settings.lightmap_atlas)
         depsgraph = context.evaluated_depsgraph_get()
         extracted = extract(context, targets, two_sided=settings.two_sided,
                             duplicate_sides=settings.form_factors in PAIRWISE, depsgraph=depsgraph)
@@ -293,7 +319,8 @@ def prepare(context, objects=None):
             raise BakeError("No light: add a lamp, an emissive material or a world background colour")
         job = Job(extracted, settings)
         if texture:
-            job.lightmaps = [lightmap.layout(part, sizes[part.obj.name], depsgraph) for part in extracted.targets]
+            job.lightmaps = [lightmap.layout(part, sizes[part.obj.name], depsgraph, atlas=settings.lightmap_atlas)
+                             for part in extracted.targets]
         job.uv_created = created
         return job
     except BaseException as exc:

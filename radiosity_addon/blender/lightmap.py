@@ -1,7 +1,9 @@
 """Lightmap textures: the UV layer, texels gathered in the worker, float images, EXR, viewport preview.
 
 Each selected mesh object gets a float image IMAGE_FORMAT ("<object name> Radiosity") holding exitant
-radiance B/pi in W/(m^2 sr), linear RGB, alpha 1: the units of the colour attribute. Its texels
+radiance B/pi in W/(m^2 sr), linear RGB, alpha 1: the units of the colour attribute; with the atlas
+option (scene.radiosity.lightmap_atlas) all of them share one image ATLAS_NAME ("Radiosity Atlas"),
+each object on its own part of it (new UV layers are packed together by one Lightmap Pack). Its texels
 live on the UV layer UV_NAME ("RadiosityLightmap"): used as it is when the mesh has it, otherwise
 created and filled by Blender's Lightmap Pack (bl_operators.uvcalc_lightmap, the function behind
 bpy.ops.uv.lightmap_pack: every face its own non-overlapping box, `margin` pixels of space around
@@ -16,6 +18,9 @@ loop triangles (main thread); texel_values() rasterises and gathers in the worke
 texels.py): every covered texel is gathered at its own surface points with their shading normals,
 on the side the colour attribute shows (write.chosen_sides), invalid sub-samples (inside other
 objects) resolved from the visible part, then dilated; write_image() and save_exr() at the end.
+An atlas gathers every object as texel_values() does (object_texels(): its own missing texels
+dilated from its own values only), Atlas.add() lays them into one image, noting texels that two
+objects' islands share, and Atlas.image() dilates into the texels no object covers.
 """
 import contextlib
 import io
@@ -30,6 +35,8 @@ from .extract import _mesh_arrays, _polygon_geometry
 
 UV_NAME = "RadiosityLightmap"
 IMAGE_FORMAT = "{} Radiosity"
+#: the one image of an atlas bake (scene.radiosity.lightmap_atlas)
+ATLAS_NAME = "Radiosity Atlas"
 #: ID property marking images the add-on made
 IMAGE_TAG = "radiosity_lightmap"
 #: accepted pixels per side (larger images are refused: the texels would need gigabytes)
@@ -65,8 +72,11 @@ def image_size(settings, area):
 
 def check(objects, settings, samples):
     """{object name: size}; raises LightmapError for meshes without faces, sizes out of range and
-    bakes whose texels would not fit in memory."""
-    sizes = {}
+    bakes whose texels would not fit in memory. With settings.lightmap_atlas every object gets the
+    atlas's size (Texel Density: from the total area, a mesh shared by several objects counted once),
+    and the meshes must either all have the UV map UV_NAME or none (a new layout would overlap theirs)."""
+    atlas = bool(settings.lightmap_atlas)
+    areas, meshes = {}, {}
     for obj in objects:
         me = obj.data
         if len(me.polygons) == 0:
@@ -75,43 +85,76 @@ def check(objects, settings, samples):
             why = "is linked from a library" if me.library is not None else "has 8 UV maps already"
             raise LightmapError(f"Cannot add the UV map '{UV_NAME}' to '{obj.name}': its mesh {why}")
         co, cvert, _, lstart, ltotal, _, _ = _mesh_arrays(obj.matrix_world, me)
-        size = image_size(settings, float(_polygon_geometry(co[cvert], lstart, ltotal)[1].sum()))
+        areas[obj.name] = float(_polygon_geometry(co[cvert], lstart, ltotal)[1].sum())
+        meshes.setdefault(me.name_full, obj)
+    if atlas:
+        have = [o.name for o in meshes.values() if UV_NAME in o.data.uv_layers]
+        lack = [o.name for o in meshes.values() if UV_NAME not in o.data.uv_layers]
+        if have and lack:
+            raise LightmapError(
+                f"Atlas: {_names(have)} already {'has' if len(have) == 1 else 'have'} the UV map '{UV_NAME}' but "
+                f"{_names(lack)} not, and a new layout would overlap theirs: remove '{UV_NAME}' from all of them "
+                "(the bake then packs them together) or lay it out on each")
+        size = image_size(settings, sum(areas[o.name] for o in meshes.values()))
+        sizes = {obj.name: size for obj in objects}
+        images = [size]
+    else:
+        sizes = {obj.name: image_size(settings, areas[obj.name]) for obj in objects}
+        images = list(sizes.values())
+    for size in images:
         if not MIN_SIZE <= size <= MAX_SIZE:
             raise LightmapError(f"Lightmap size {size} is out of range: use {MIN_SIZE} to {MAX_SIZE} pixels")
-        sizes[obj.name] = size
-    need = sum(s * s for s in sizes.values()) * samples ** 2 * BYTES_PER_SAMPLE
+    need = sum(s * s for s in images) * samples ** 2 * BYTES_PER_SAMPLE
     if need > MEMORY_LIMIT:
         raise LightmapError(f"Lightmaps too large: their texels need about {need / 2 ** 30:.1f} GiB (limit "
                             f"{MEMORY_LIMIT / 2 ** 30:.0f} GiB); use smaller images or fewer Texel Samples")
     return sizes
 
 
-def prepare_uv(objects, sizes, margin):
+def _names(names, most=5):
+    return ", ".join(f"'{n}'" for n in names[:most]) + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def prepare_uv(objects, sizes, margin, atlas=False):
     """Give every mesh of `objects` the UV layer UV_NAME (main thread): meshes that lack it get a new
     layer filled by Lightmap Pack with `margin` pixels around each face (at that object's image
-    size). Returns [(mesh, created layer name, previous active layer name)] for discard_uv()."""
+    size). atlas: those meshes are packed together into one layout (Lightmap Pack's "pack in one"),
+    so that no two objects' faces overlap. Returns [(mesh, created layer name, previous active
+    layer name)] for discard_uv()."""
     from bl_operators.uvcalc_lightmap import lightmap_uvpack
 
-    created, seen = [], set()
-    for obj in objects:
-        me = obj.data
-        if me.name_full in seen or UV_NAME in me.uv_layers:
-            seen.add(me.name_full)
-            continue
-        seen.add(me.name_full)
-        before = me.uv_layers.active.name if me.uv_layers.active is not None else None
-        render = next((uv.name for uv in me.uv_layers if uv.active_render), None)
-        layer = me.uv_layers.new(name=UV_NAME, do_init=False)
-        if layer is None:
-            discard_uv(created)
-            raise LightmapError(f"Cannot add the UV map '{UV_NAME}' to '{obj.name}'")
-        created.append((me, layer.name, before))
-        me.uv_layers.active = layer
+    def pack(meshes, size):
         # (division of the UV square that is one box margin: margin pixels of this image)
-        div = max(1, int(sizes[obj.name] / margin)) if margin > 0 else 1 << 30
+        div = max(1, int(size / margin)) if margin > 0 else 1 << 30
         with contextlib.redirect_stdout(io.StringIO()):          # (it prints its stages)
-            lightmap_uvpack([me], PREF_SEL_ONLY=False, PREF_NEW_UVLAYER=False, PREF_PACK_IN_ONE=False,
+            lightmap_uvpack(meshes, PREF_SEL_ONLY=False, PREF_NEW_UVLAYER=False, PREF_PACK_IN_ONE=atlas,
                             PREF_BOX_DIV=12, PREF_MARGIN_DIV=div)
+
+    created, seen, renders, size = [], set(), [], 0
+    try:
+        for obj in objects:
+            me = obj.data
+            if me.name_full in seen or UV_NAME in me.uv_layers:
+                seen.add(me.name_full)
+                continue
+            seen.add(me.name_full)
+            before = me.uv_layers.active.name if me.uv_layers.active is not None else None
+            render = next((uv.name for uv in me.uv_layers if uv.active_render), None)
+            layer = me.uv_layers.new(name=UV_NAME, do_init=False)
+            if layer is None:
+                raise LightmapError(f"Cannot add the UV map '{UV_NAME}' to '{obj.name}'")
+            created.append((me, layer.name, before))
+            renders.append(render)
+            me.uv_layers.active = layer          # (Lightmap Pack writes the active layer)
+            size = sizes[obj.name]
+            if not atlas:
+                pack([me], size)
+        if atlas and created:                    # (every object has the atlas's size)
+            pack([me for me, _, _ in created], size)
+    except BaseException:
+        discard_uv(created)
+        raise
+    for (me, _, before), render in zip(created, renders):
         if before is not None:
             me.uv_layers.active = me.uv_layers[before]
         if render is not None:
@@ -137,14 +180,16 @@ def discard_uv(created):
 @dataclass
 class Layout:
     """One object's lightmap as the worker needs it (NumPy only)."""
-    name: str                 # object name (the image is IMAGE_FORMAT.format(name))
+    name: str                 # object name
     part: object              # extract.MeshPart of the object (its evaluated mesh)
     size: int                 # pixels per side
     uv: np.ndarray            # (L,2) UV_NAME coordinates of the evaluated mesh's corners
     triangles: np.ndarray     # (T,3) corner indices of its loop triangles
+    image: str = ""           # the image it is baked into: IMAGE_FORMAT.format(name), or ATLAS_NAME
+    mesh: str = ""            # name_full of its mesh data (linked duplicates share one)
 
 
-def layout(part, size, depsgraph):
+def layout(part, size, depsgraph, atlas=False):
     """Layout of a MeshPart from its object's evaluated mesh (main thread)."""
     obj = part.obj
     mesh = obj.evaluated_get(depsgraph).to_mesh()
@@ -160,7 +205,8 @@ def layout(part, size, depsgraph):
         mesh.loop_triangles.foreach_get("loops", tri)
     finally:
         obj.evaluated_get(depsgraph).to_mesh_clear()
-    return Layout(obj.name, part, int(size), uv.reshape(-1, 2), tri.reshape(-1, 3))
+    return Layout(obj.name, part, int(size), uv.reshape(-1, 2), tri.reshape(-1, 3),
+                  ATLAS_NAME if atlas else image_name(obj), obj.data.name_full)
 
 
 def margin_rings(margin):
@@ -168,11 +214,8 @@ def margin_rings(margin):
     return max(4, 2 * int(margin) + 2)
 
 
-def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None):
-    """(H,W,3) float32 radiance B/pi and stats of one object's lightmap (worker thread, NumPy only).
-    sides: write.chosen_sides() of its part: each texel shows the side its polygon's attribute
-    shows. Texels outside the islands are dilated for margin_rings(margin) rings, then set to the
-    mean of the filled ones (mip levels do not darken towards black)."""
+def _gather(result, extracted, lay, sides, samples, progress):
+    """Texels of one object's UV layout and their gathered B/pi ((H,W,3) float32, filled (H,W))."""
     from .write import _side_faces
 
     part = lay.part
@@ -187,12 +230,103 @@ def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=No
         back = sides[tx.poly] == 1
         tx.normals[back] *= -1
     B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission)
-    image, reached = dilate(B / np.pi, filled, margin_rings(margin))
+    return tx, B / np.pi, filled
+
+
+def _stats(tx, filled):
+    n = int(filled.sum())
+    return dict(texels=len(tx), filled=n, overlaps=tx.overlaps, missing=int(len(tx) - n))
+
+
+def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None):
+    """(H,W,3) float32 radiance B/pi and stats of one object's lightmap (worker thread, NumPy only).
+    sides: write.chosen_sides() of its part: each texel shows the side its polygon's attribute
+    shows. Texels outside the islands are dilated for margin_rings(margin) rings, then set to the
+    mean of the filled ones (mip levels do not darken towards black)."""
+    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
+    image, reached = dilate(B, filled, margin_rings(margin))
     if filled.any():
         image[~reached] = image[filled].mean(axis=0)
-    stats = dict(texels=len(tx), filled=int(filled.sum()), overlaps=tx.overlaps,
-                 missing=int(len(tx) - filled.sum()))
-    return image.astype(np.float32), stats
+    return image.astype(np.float32), _stats(tx, filled)
+
+
+def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None):
+    """(Texels, (N,3) float32 radiance B/pi of its N covered texels, stats) of one object of an atlas
+    (worker thread): the values texel_values() gives those texels in the object's own image; texels
+    of its islands whose sub-samples all lie inside other objects are dilated from this object's
+    values only (in a crop around its islands, which the dilation cannot leave)."""
+    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
+    rings = margin_rings(margin)
+    W, H = lay.size, lay.size
+    i, j = tx.ij
+    if not len(tx):
+        return tx, np.zeros((0, 3), np.float32), _stats(tx, filled)
+    i0, i1 = max(int(i.min()) - rings - 1, 0), min(int(i.max()) + rings + 2, W)
+    j0, j1 = max(int(j.min()) - rings - 1, 0), min(int(j.max()) + rings + 2, H)
+    crop, done = B[j0:j1, i0:i1], filled[j0:j1, i0:i1]
+    image, reached = dilate(crop, done, rings)
+    if done.any():
+        image[~reached] = image[done].mean(axis=0)
+    return tx, image[j - j0, i - i0].astype(np.float32), _stats(tx, filled)
+
+
+class Atlas:
+    """One image shared by several objects (worker thread, NumPy only): add() each object's covered
+    texels and values; a texel that two objects cover shows the one covering more of it (the one
+    added first on a tie), and the pair is noted (clashes). image() dilates into the texels no
+    object covers, never into another object's."""
+
+    def __init__(self, size):
+        n = int(size) ** 2
+        self.size = int(size)
+        self.values = np.zeros((n, 3), np.float32)
+        self.coverage = np.zeros(n)                   # coverage of the texel by the object it shows
+        self.first = np.full(n, -1, np.int32)         # first object covering the texel
+        self.inside = np.zeros(n, np.int64)           # sub-samples inside an island so far (bit mask)
+        self.names = []
+        #: {(earlier object, later object): [shared texels, of those with a sub-sample inside both]}
+        self.clashes = {}
+
+    def add(self, name, tx, values):
+        k = len(self.names)
+        self.names.append(name)
+        t = tx.texel
+        mine = (tx.inside.astype(np.int64) << np.arange(tx.inside.shape[1], dtype=np.int64)).sum(axis=1)
+        prev = self.first[t]
+        hit = np.flatnonzero(prev >= 0)
+        for a in np.unique(prev[hit]):
+            sel = hit[prev[hit] == a]
+            both = int(((self.inside[t[sel]] & mine[sel]) != 0).sum())
+            self.clashes[(int(a), k)] = [len(sel), both]
+        take = tx.coverage > self.coverage[t]
+        self.values[t[take]] = values[take]
+        self.coverage[t[take]] = tx.coverage[take]
+        self.first[t[prev < 0]] = k
+        self.inside[t] |= mine
+
+    def image(self, margin=1):
+        """(H,W,3) float32 radiance: the objects' texels as added, the others dilated from them for
+        margin_rings(margin) rings, the rest the mean of the covered ones."""
+        W = self.size
+        covered = (self.first >= 0).reshape(W, W)
+        image, reached = dilate(self.values.reshape(W, W, 3), covered, margin_rings(margin))
+        if covered.any():
+            image[~reached] = image[covered].mean(axis=0)
+        return image.astype(np.float32)
+
+    def notes(self):
+        """Warnings for the user: objects whose islands overlap or share texels."""
+        out = []
+        for (a, b), (shared, both) in self.clashes.items():
+            A, B = self.names[a], self.names[b]
+            if both:
+                out.append(f"The UV islands of '{A}' and '{B}' overlap in '{ATLAS_NAME}': {shared} texel(s) are "
+                           f"covered by both and show only one of them. Lay their UV maps '{UV_NAME}' out apart, "
+                           "or remove those UV maps so that the bake packs them together")
+            else:
+                out.append(f"'{A}' and '{B}' share {shared} border texel(s) in '{ATLAS_NAME}' (their UV islands "
+                           "are less than a texel apart): each shows the object covering more of it")
+        return out
 
 
 # --------------------------------------------------------------------------- images (main thread)
@@ -269,10 +403,11 @@ def save_exr(image, scene, directory, depth="32"):
 
 
 # --------------------------------------------------------------------------- viewport preview
-def show_texture_preview(context, objects):
+def show_texture_preview(context, objects, images=None):
     """Solid viewports show each object's lightmap: an unlinked Image Texture node of its image is
     made the active node of its materials (a material shared by several baked objects shows the
     last one's image), its UV_NAME layer the active UV layer, viewports in Texture colour mode.
+    images: {object name: image name} (default image_name(obj); an atlas: ATLAS_NAME for all).
     Renders do not change (the node is linked to nothing). Returns the names of objects without a
     material with a node tree (they cannot show it)."""
     from .write import show_preview
@@ -281,7 +416,7 @@ def show_texture_preview(context, objects):
         return []
     bare = []
     for obj in objects:
-        image = bpy.data.images.get(image_name(obj))
+        image = bpy.data.images.get((images or {}).get(obj.name) or image_name(obj))
         me = obj.data
         if image is None or UV_NAME not in me.uv_layers:
             continue

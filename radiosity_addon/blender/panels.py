@@ -41,6 +41,7 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
             col.prop(rs, "attribute_name")
         if rs.output != "COLOR_ATTRIBUTE":
             box = col.column()
+            box.prop(rs, "lightmap_atlas")
             box.prop(rs, "lightmap_sizing")
             if rs.lightmap_sizing == "FIXED":
                 box.prop(rs, "lightmap_size")

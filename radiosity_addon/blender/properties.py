@@ -91,20 +91,26 @@ class RadiositySettings(bpy.types.PropertyGroup):
         default=0.5236, min=0.0, max=3.1416, subtype="ANGLE")
     output: EnumProperty(name="Output", items=[
         ("COLOR_ATTRIBUTE", "Color Attribute", "Face-corner FLOAT_COLOR attribute holding radiance B/pi"),
-        ("TEXTURE", "Texture", "A float lightmap image '<object> Radiosity' (radiance B/pi) per object on the "
-         "UV map 'RadiosityLightmap' (created by Lightmap Pack when missing)"),
+        ("TEXTURE", "Texture", "A float lightmap image '<object> Radiosity' (radiance B/pi) per object, or one "
+         "'Radiosity Atlas' for all (Atlas), on the UV map 'RadiosityLightmap' (created by Lightmap Pack when "
+         "missing)"),
         ("BOTH", "Both", "The colour attribute and the lightmap image")],
         default="COLOR_ATTRIBUTE")
     lightmap_sizing: EnumProperty(name="Lightmap Size", default="FIXED", items=[
         ("FIXED", "Fixed", "Every image is Lightmap Size pixels per side"),
-        ("DENSITY", "Texel Density", "Each image is sqrt(object area) x Texels per Metre pixels per side, "
-         "rounded to a multiple of 4")])
+        ("DENSITY", "Texel Density", "Each image is sqrt(object area) x Texels per Metre pixels per side (an "
+         "atlas: sqrt(total area of its objects)), rounded to a multiple of 4")])
     lightmap_size: IntProperty(
-        name="Pixels", description="Pixels per side of each object's lightmap image", default=128, min=1,
-        max=65536, soft_min=16, soft_max=4096)
+        name="Pixels", description="Pixels per side of each object's lightmap image (or of the atlas)", default=128,
+        min=1, max=65536, soft_min=16, soft_max=4096)
     lightmap_density: FloatProperty(
         name="Texels per Metre", description="Texel Density sizing: pixels per metre of the object's surface "
         "(sqrt of its area)", default=32.0, min=0.001, soft_max=1024.0)
+    lightmap_atlas: BoolProperty(
+        name="Atlas", default=False,
+        description="Bake all selected meshes into one shared image 'Radiosity Atlas' instead of one image each. "
+                    "Meshes without the UV map 'RadiosityLightmap' are packed together into one layout; existing "
+                    "ones are used as they are (overlaps between objects are reported)")
     lightmap_margin: IntProperty(
         name="Margin", description="Empty pixels around every island of a new RadiosityLightmap UV map (islands "
         "are twice this apart); the image is dilated past the islands by at least this", default=1, min=0,
