@@ -41,6 +41,9 @@ def parse_args(argv):
     size.add_argument("--lightmap-size", type=int, metavar="PIXELS", help="pixels per side of each lightmap (default 128)")
     size.add_argument("--lightmap-density", type=float, metavar="TEXELS_PER_M",
                       help="size each lightmap by sqrt(object area) x this instead")
+    ap.add_argument("--lightmap-atlas", action="store_true",
+                    help="bake all the objects into one shared lightmap 'Radiosity Atlas' (sized from their "
+                         "total area with --lightmap-density)")
     ap.add_argument("--exr-dir", metavar="DIR", help="also save each lightmap as a linear OpenEXR file in DIR")
     ap.add_argument("--exr-depth", choices=("16", "32"), help="OpenEXR bits per channel (default 32)")
     ap.add_argument("--no-pack", action="store_true", help="do not pack the lightmaps into the saved .blend")
@@ -103,6 +106,8 @@ def main(argv=None):
         rs.lightmap_sizing = "DENSITY"
     if args.exr_dir:
         rs.lightmap_save, rs.lightmap_directory = True, os.path.abspath(args.exr_dir)
+    if args.lightmap_atlas:
+        rs.lightmap_atlas = True
     if args.no_pack:
         rs.lightmap_pack = False
     if args.no_preview:

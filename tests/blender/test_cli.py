@@ -68,6 +68,7 @@ def test_cli_bakes_lightmaps(blend, tmp_path):
 def test_cli_help():
     r = _run("--help")
     assert r.returncode == 0 and "--patch-size" in r.stdout and "--output-blend" in r.stdout
+    assert "--lightmap-atlas" in r.stdout
 
 
 @pytest.mark.parametrize("args, code, message", [
