@@ -66,6 +66,11 @@ def test_panels_draw(addon):
     panels.RADIOSITY_PT_bake.draw(type("P", (), {"layout": layout})(), bpy.context)
     assert {"patch_size", "form_factors", "solver", "two_sided", "attribute_name"} <= set(layout.props)
     assert "radiosity.bake" in layout.operators
+    addon.output = "TEXTURE"                  # the lightmap settings, the atlas option among them
+    layout = _Layout()
+    panels.RADIOSITY_PT_bake.draw(type("P", (), {"layout": layout})(), bpy.context)
+    assert {"lightmap_atlas", "lightmap_sizing", "lightmap_size", "lightmap_margin"} <= set(layout.props)
+    assert not addon.lightmap_atlas
 
 
 def test_importing_the_core_needs_no_bpy():
