@@ -152,14 +152,7 @@ def side_scores(result):
 
 def _side_scores(result):
     scene, el, lay = result.scene, result.elements, result.layout
-    F = result.transport.F
-    region = regions(scene)[lay.face]
-    hits = F.sum(axis=1, dtype=np.float64)
-    same = np.zeros(len(lay))
-    for r in np.unique(region):                    # F restricted to each region's own columns
-        cols = np.flatnonzero(region == r)
-        rows = cols
-        same[rows] = F[np.ix_(rows, cols)].sum(axis=1, dtype=np.float64)
+    hits, same = result.transport.region_sums(regions(scene)[lay.face])
     other = hits - same
     out = np.zeros((scene.n_faces, 2, 2))
     for side in (0, 1):

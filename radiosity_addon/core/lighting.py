@@ -397,30 +397,37 @@ def exact_light_columns(F, area, emitters, points, normals, valid, rays, rng, sa
     patches' visible areas). Rays find a small
     emitter only by chance; with exact columns the solve's direct light from it is noise-free and
     stays consistent with the rest of F (rows are balanced afterwards)."""
+    cast = 0
+    for cols, exact, c in exact_columns(emitters, points, normals, valid, rays, rng, samples, points_per_patch):
+        F[:, cols] = exact.astype(np.float32)
+        F[cols, :] = (exact * area[:, None] / area[cols][None]).T.astype(np.float32)
+        cast += c
+    return cast
+
+
+def exact_columns(emitters, points, normals, valid, rays, rng, samples=16, points_per_patch=16):
+    """For each small emitter: (its patches (k,), exact F (P,k) of every patch to them, rays cast);
+    see exact_light_columns."""
     P, M = valid.shape
     step = max(1, M // points_per_patch)
     pts, nrm, ok = points[:, ::step], normals[:, ::step], valid[:, ::step]
     row = np.broadcast_to(np.arange(P)[:, None], ok.shape)[ok]
     x, n = pts[ok], nrm[ok]
     count = np.maximum(np.bincount(row, minlength=P), 1)
-    A = area
-    cast = 0
     for em in emitters:
         cols = np.unique(em.patch)
         Fk = em.form_factors(x, n)                                          # (N,k)
         frac = np.zeros(len(x))
         live = np.flatnonzero(Fk.sum(axis=1) > 0)
+        cast = 0
         if live.size:
-            frac[live], _, c = em.visible_fraction(x[live], n[live], x[live] + rays.eps * n[live], rays, rng,
-                                                   samples, rays.eps)
-            cast += c
+            frac[live], _, cast = em.visible_fraction(x[live], n[live], x[live] + rays.eps * n[live], rays, rng,
+                                                      samples, rays.eps)
         per_patch = np.zeros((len(x), len(cols)))
         np.add.at(per_patch.T, np.searchsorted(cols, em.patch), (Fk * frac[:, None]).T)
         exact = np.stack([np.bincount(row, weights=per_patch[:, c], minlength=P) for c in range(len(cols))], 1)
         exact /= count[:, None]
-        F[:, cols] = exact.astype(np.float32)
-        F[cols, :] = (exact * A[:, None] / A[cols][None]).T.astype(np.float32)
-    return cast
+        yield cols, exact, cast
 
 
 def _convex_hull(p):

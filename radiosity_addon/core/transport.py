@@ -114,6 +114,25 @@ class Transport:
     def row_sums(self):
         return self.F.sum(axis=1, dtype=np.float64)
 
+    def columns(self, cols):
+        """(P,k) float64 F of every patch to the patches `cols`."""
+        return self.F[:, cols].astype(np.float64)
+
+    def region_sums(self, region):
+        """(hits, same) (P,): row sums, and the part reaching the row's own region (region: (P,))."""
+        F = self.F
+        hits = F.sum(axis=1, dtype=np.float64)
+        same = np.zeros(len(self))
+        for r in np.unique(region):                    # F restricted to each region's own columns
+            cols = np.flatnonzero(region == r)
+            same[cols] = F[np.ix_(cols, cols)].sum(axis=1, dtype=np.float64)
+        return hits, same
+
+    def solve(self, name, rho, e, **kwargs):
+        """B and SolveInfo of the radiosity system by the named solver (solvers.py)."""
+        from .solvers import solve
+        return solve(name, self.F, rho, e, self.area, **kwargs)
+
     def reciprocity_error(self):
         """max |A_i F_ij - A_j F_ji| / max(A_i F_ij): 0 for an exactly reciprocal matrix."""
         G = self.F * self.area[:, None].astype(np.float32)

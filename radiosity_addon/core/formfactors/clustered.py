@@ -30,14 +30,17 @@ BLOCK_RAYS = 1 << 19     # rays per batch
 
 
 def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_patch, seed, progress,
-                           workers=None):
+                           workers=None, sparse=False):
     """Dense F (P,P) float32 and a dict: valid (P,) share of sample points that are valid or in
     contact, escaped (P,) and lost (P,) shares of the valid rays, closed (P,) bool, samples
-    (points, normals, origins (P,M,3); valid, contact (P,M) bool), rays_per_patch."""
+    (points, normals, origins (P,M,3); valid, contact (P,M) bool), rays_per_patch.
+    sparse: return F = None and info["hits"] = (row, col, F_row_col) of the nonzero entries
+    (int64, int64, float32; rows ascending), never holding a P x P array."""
     P = len(patches)
     K = ORIGIN_RAYS
     M = max(1, int(np.ceil(rays_per_patch / K)))
-    F = np.zeros((P, P), dtype=np.float32)
+    F = None if sparse else np.zeros((P, P), dtype=np.float32)
+    hits = {}
     pts = np.zeros((P, M, 3))
     nrm = np.zeros((P, M, 3))
     valid = np.zeros((P, M), dtype=bool)
@@ -77,10 +80,15 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         ok = ~touching & (hl.sum(axis=2) <= BURIED * K)
         row = np.broadcast_to(np.arange(i1 - i0)[:, None, None], target.shape)
         use = ok[..., None] & (target >= 0)
-        counts = np.bincount(row[use] * P + target[use], minlength=(i1 - i0) * P).reshape(i1 - i0, P)
         denom = K * ok.sum(axis=1)
         safe = np.maximum(denom, 1)
-        F[i0:i1] = (counts / safe[:, None]).astype(np.float32)
+        if sparse:
+            key, counts = np.unique(row[use] * P + target[use], return_counts=True)
+            r = key // P
+            hits[b] = (r + i0, key - r * P, (counts / safe[r]).astype(np.float32))
+        else:
+            counts = np.bincount(row[use] * P + target[use], minlength=(i1 - i0) * P).reshape(i1 - i0, P)
+            F[i0:i1] = (counts / safe[:, None]).astype(np.float32)
         escaped[i0:i1] = (ok[..., None] & miss).sum(axis=(1, 2)) / safe
         lost[i0:i1] = (ok[..., None] & hl).sum(axis=(1, 2)) / safe
         pts[i0:i1], nrm[i0:i1], valid[i0:i1], contact[i0:i1] = x, n, ok, touching
@@ -99,6 +107,9 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
             "origins_per_patch": M,
             "samples": {"points": pts, "normals": nrm, "origins": pts + eps * nrm, "valid": valid,
                         "contact": contact}}
+    if sparse:
+        parts = [hits[b] for b in sorted(hits)]
+        info["hits"] = tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in range(3))
     return F, info
 
 
