@@ -189,7 +189,8 @@ class Job:
         s = r.stats
         shared = len(ex.targets) - len(written) if self.attribute else 0
         baked = len(written) if self.attribute else len(self.lightmaps)
-        summary = (f"Baked {baked} object(s): {s['n_patches']} patches in {self.seconds:.1f} s, "
+        links = f" ({s['links']} hierarchical links)" if s.get("transport") == "hierarchical" else ""
+        summary = (f"Baked {baked} object(s): {s['n_patches']} patches{links} in {self.seconds:.1f} s, "
                    f"{s['iterations']} iterations, residual {s['residual']:.1e}"
                    + ("" if s["converged"] else " (NOT converged)")
                    + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else "")

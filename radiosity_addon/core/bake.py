@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 
-from .clusters import PatchSet, cluster, face_side_means, single
+from .clusters import PatchSet, cluster, face_side_means, regions, single
 from .contacts import Contacts
 from .direct import hemisphere_probe, patch_direct
 from .elements import make_elements
@@ -27,7 +27,9 @@ from .errors import InvalidScene, RadiosityWarning
 from .formfactors import METHODS, NEEDS_RAYS, compute_transport
 from .formfactors.clustered import clustered_form_factors
 from .gather import Gather, NearRadiosity
-from .lighting import bright_emitters, bright_for_gather, exact_light_columns
+from . import hierarchy
+from .hierarchy import LinkTransport, PatchTree
+from .lighting import bright_emitters, bright_for_gather, exact_columns, exact_light_columns
 from .lights import Sky
 from .patches import auto_patch_size, count_patches, subdivide
 from .progress import Progress
@@ -35,11 +37,14 @@ from .refine import light_signature
 from .rays import backend_available, make_tracer
 from .sampling import stratified_points
 from .scene import Scene
-from .solvers import SOLVERS, solve
+from .solvers import SOLVERS
 from .tracing import ElementRays
 from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_memory, symmetrize
 
 FORM_FACTORS = ("auto",) + METHODS
+TRANSPORTS = ("auto", "dense", "hierarchical")
+#: transport="auto" is dense up to this many patches and hierarchical beyond (when the solver allows)
+AUTO_HIERARCHICAL_PATCHES = 6000
 #: Methods that solve on clusters of element sides (the others need one convex patch per element).
 CLUSTERED = ("auto", "montecarlo")
 
@@ -134,7 +139,7 @@ class Result:
                 D -= (np.pi * escaped)[:, None] * light.radiance[None]
         cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
         if cols.size:
-            D += self.transport.F[:, cols].astype(np.float64) @ self.emission[cols]
+            D += self.transport.columns(cols) @ self.emission[cols]
         return np.maximum(D, 0.0)
 
     def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None):
@@ -222,13 +227,17 @@ def _relayout(scene, elements, layout):
 
 
 def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tolerance=1e-4, seed=0,
-         progress=None, **options):
+         progress=None, transport="auto", **options):
     """Compute radiosity for `scene`. See docs/core.md for every option.
 
     patch_size: patch size in metres (None: about 2000 patches over the scene).
     form_factors: "auto" (= "montecarlo": cosine-weighted rays between clustered patches),
     "analytic", "raycast" or "hemicube" (one patch per element of a uniform subdivision).
     solver: "direct", "jacobi", "gauss_seidel", "southwell" or "conjugate_gradient".
+    transport: "dense" (every patch pair in a P x P matrix), "hierarchical" (sparse links to
+    patches and clusters of patches, refined where the light varies: hierarchy.py; clustered form
+    factors and the jacobi / gauss_seidel solvers only) or "auto" (dense up to
+    AUTO_HIERARCHICAL_PATCHES patches, hierarchical beyond, where the solver allows).
     progress: callable(fraction, message); returning False cancels (raises Cancelled).
     options: rays_per_pair, hemicube_resolution (128), rays_per_patch (1024), light_samples (4),
     sky_rays (256), probe_rays (64), ray_backend ("auto", "embree", "mathutils"), max_memory,
@@ -243,6 +252,7 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
         raise InvalidScene(f"unknown bake option(s) {sorted(unknown)}; known: {sorted(DEFAULTS)}")
     opts = {**DEFAULTS, **options}
     _validate(scene, form_factors, solver, tolerance, opts)
+    _validate_transport(transport, form_factors, solver)
     prog = Progress(progress)
     timings = {}
     clustered = form_factors in CLUSTERED
@@ -266,8 +276,11 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
         rays = ElementRays(scene, elements, opts["ray_backend"])
         layout = cluster(scene, elements, patch_size, light_signature(scene, elements, rays, patch_size, seed))
         patches = layout
-        need = check_memory(len(layout), solver, opts["max_memory"])
+        hier = transport == "hierarchical" or (
+            transport == "auto" and solver in hierarchy.SOLVERS and len(layout) > AUTO_HIERARCHICAL_PATCHES)
+        need = _check_links(len(layout), opts) if hier else check_memory(len(layout), solver, opts["max_memory"])
     else:
+        hier = False
         need = check_memory(count_patches(scene, patch_size), solver, opts["max_memory"])
         elements = subdivide(scene, patch_size)
         layout = single(scene, elements)
@@ -290,13 +303,17 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     t = time.perf_counter()
     if clustered:
         F, info = clustered_form_factors(scene, elements, layout, rays, contacts, opts["rays_per_patch"], seed,
-                                         prog.sub(0.02, 0.8))
+                                         prog.sub(0.02, 0.8), sparse=hier)
         prog(0.8, "form factors to small emitters")
         emitters, _ = bright_emitters(scene, elements, layout)
         smp = info["samples"]
-        exact_light_columns(F, _visible_area(layout, info), emitters, smp["points"], smp["normals"], smp["valid"],
-                            rays, np.random.default_rng([seed, 3]))
-        transport = _finish_clustered(F, layout, info)
+        args = (emitters, smp["points"], smp["normals"], smp["valid"], rays, np.random.default_rng([seed, 3]))
+        if hier:
+            prog(0.82, "cluster tree and links")
+            transport = _links(scene, elements, layout, info, args)
+        else:
+            exact_light_columns(F, _visible_area(layout, info), *args)
+            transport = _finish_clustered(F, layout, info)
         ctx["samples"], ctx["escaped"] = info["samples"], info["escaped"]
         ctx["hidden"] = {"valid": info["valid"], "contact": info["contact"], "pocket": info["pocket"]}
     else:
@@ -305,7 +322,8 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
 
     stats = {
         "n_patches": len(patches), "n_elements": len(elements), "patch_size": float(patch_size),
-        "form_factors": method, "ray_backend": getattr(rays, "name", None), "ray_epsilon": eps,
+        "form_factors": method, "transport": "hierarchical" if hier else "dense",
+        "ray_backend": getattr(rays, "name", None), "ray_epsilon": eps,
         "memory_estimate_bytes": need, "transport_bytes": transport.nbytes,
         "contact_pieces": len(contacts) if contacts is not None else 0,
         **{f"ff_{k}": v for k, v in transport.stats.items() if k != "method"},
@@ -336,6 +354,63 @@ def _pairwise(method, scene, patches, rays, eps, seed, opts, prog):
                                   rays_per_pair, opts["hemicube_resolution"], opts["rays_per_patch"], closed)
     transport.stats["rays_per_pair"] = rays_per_pair if method == "raycast" else None
     return transport, escaped
+
+
+def _check_links(n_patches, opts):
+    """Raise SceneTooLarge before tracing when even the hierarchy's links would not fit."""
+    from .errors import SceneTooLarge
+    from .transport import available_memory
+    need = hierarchy.link_memory(n_patches, opts["rays_per_patch"])
+    cap = opts["max_memory"]
+    if cap is None:
+        avail = available_memory()
+        cap = None if avail is None else 0.8 * avail
+    if cap is not None and need > cap:
+        raise SceneTooLarge(
+            f"{n_patches} patches need about {need / 2**30:.1f} GiB for the hierarchical transport's links, but "
+            f"only {cap / 2**30:.1f} GiB may be used; increase patch_size or lower rays_per_patch")
+    return need
+
+
+def _links(scene, elements, layout, info, exact_args):
+    """LinkTransport of the clustered rays' hits: exact links to small emitters replace the rays' hits
+    on them (their own rows stay ray-sampled); rows of patches none of whose rays escaped are scaled
+    to sum 1."""
+    area = _visible_area(layout, info)
+    P = len(layout)
+    r, c, v = info.pop("hits")
+    fixed = [np.zeros(0, dtype=np.int64)] * 2 + [np.zeros(0)]
+    em_cols = []
+    for cols, exact, _ in exact_columns(*exact_args):
+        em_cols.append(cols)
+        ii, kk = np.nonzero((exact > 0) & (info["valid"][cols] > 0)[None])
+        fixed = [np.concatenate([fixed[0], ii]), np.concatenate([fixed[1], cols[kk]]),
+                 np.concatenate([fixed[2], exact[ii, kk]])]
+    # hits on patches with nothing open to the scene (their sample points all touch another face or
+    # lie inside an object) stand for light that reaches the faces around them: left out, and the
+    # closed rows renormalised below (on the dense path symmetrize() gives them a zero weight)
+    keep = info["valid"][c] > 0
+    if em_cols:                      # the exact columns replace the rays' hits on small emitters
+        em = np.zeros(P, dtype=bool)
+        em[np.concatenate(em_cols)] = True
+        keep &= ~em[c]
+    r, c, v = r[keep], c[keep], v[keep]
+    hit_sum = np.bincount(r, weights=v, minlength=P)
+    fixed_sum = np.bincount(fixed[0], weights=fixed[2], minlength=P)
+    scale = np.ones(P)
+    # no ray escaped: the patch's rays that reached a back face started inside another object (a
+    # point beside an intersection); the row is closed, its hits stand for all of its light
+    closed = (info["escaped"] == 0) & (hit_sum > 0)
+    scale[closed] = np.maximum(1.0 - fixed_sum[closed], 0.0) / hit_sum[closed]
+    v = v * scale[r]
+    tree = PatchTree(layout, regions(scene)[layout.face], *layout.bounds(elements), area=area)
+    stats = {"rays_per_patch": info["rays_per_patch"], "closed_patches": int(info["closed"].sum()),
+             "valid_share_min": float(info["valid"].min()) if P else 1.0,
+             "lost_max": float(info["lost"].max()) if P else 0.0}
+    out = LinkTransport(tree, r, c, v, area, layout.normal, stats, fixed=tuple(fixed))
+    rows = out.row_sums()
+    out.stats.update(row_sum_max=float(rows.max()) if P else 0.0, row_sum_min=float(rows.min()) if P else 0.0)
+    return out
 
 
 def _visible_area(layout, info):
@@ -397,7 +472,10 @@ def _light_and_solve(scene, elements, layout, patches, transport, ctx, prog, sta
     kwargs = {"tol": tol, "callback": on_iteration}
     if ctx["max_iterations"]:
         kwargs["maxiter"] = ctx["max_iterations"]
-    B, info = solve(ctx["solver"], transport.F, rho, e, transport.area, **kwargs)
+    B, info = transport.solve(ctx["solver"], rho, e, **kwargs)
+    if isinstance(transport, LinkTransport):            # links refined during the solve
+        stats.update({f"ff_{k}": v for k, v in transport.stats.items()}, links=transport.stats["links"],
+                     transport_bytes=transport.nbytes)
     hidden = ctx.get("hidden")
     if hidden is not None:
         # patches with nothing open to the scene: those touching another face read their pocket's
@@ -429,6 +507,18 @@ def _pairwise_direct(scene, patches, rays, rng, ctx):
         escaped, _ = hemisphere_probe(patches, rays.tracer, rays.owner, ctx["eps"], ctx["sky_rays"], rng)
         ctx["escaped"] = escaped
     return patch_direct(scene.lights, [], pts, nrm, w, rays, rng, ctx["light_samples"], escaped)
+
+
+def _validate_transport(transport, form_factors, solver):
+    if transport not in TRANSPORTS:
+        raise InvalidScene(f"unknown transport {transport!r}; choose from " + ", ".join(TRANSPORTS))
+    if transport == "hierarchical":
+        if form_factors not in CLUSTERED:
+            raise InvalidScene(f"transport='hierarchical' links clustered patches: it needs form_factors 'auto' or "
+                               f"'montecarlo', not {form_factors!r}")
+        if solver not in hierarchy.SOLVERS:
+            raise InvalidScene(f"transport='hierarchical' solves with " + " or ".join(hierarchy.SOLVERS)
+                               + f", not {solver!r} (which needs the dense matrix)")
 
 
 def _validate(scene, form_factors, solver, tolerance, opts):

@@ -1,0 +1,403 @@
+"""Hierarchical transport: sparse links from each patch to patches and to clusters of patches.
+
+The clustered form factors (formfactors.clustered) send rays from every patch and record which patch
+each one hits first. The dense transport keeps every pair (i, j) in a P x P matrix; this one keeps
+links instead, at the level of a cluster tree that the receiver can afford:
+
+- PatchTree: a binary tree over the patches of each connected region (an object never shares a
+  cluster with another one). Patches are ordered by orientation class (the dominant axis of the
+  normal, with its sign) and then along a Morton curve of their centroids, and every node holds a
+  contiguous run of that order, halved at each level. A node knows its area, area-weighted
+  centroid, bounding radius and normal coherence |sum A n| / sum A.
+- Links: a ray hit of patch i on patch j is credited to the coarsest ancestor C of j that i may
+  link to (the oracle): C lies in front of i and faces it, its radius is at most THETA times its
+  gap to i, and its normals agree (coherence >= COHERENCE); otherwise a finer node, down to j. The
+  link (i, C) carries F_iC, the share of i's rays that reach C, and transports the cluster's
+  area-weighted mean radiosity (pull): H_i = sum over links F_iC * B_C. A far object of thousands
+  of faces that faces i is one link.
+- Refinement: after a solve, a cluster link whose error estimate F_iC * rho_i * spread_C (spread_C:
+  the area-weighted deviation of B over C, per channel) exceeds REFINE_ERROR times the patch's
+  radiosity is opened one level; the ray hits are kept, so links that do not change are reused and
+  nothing is traced again. Passes repeat until no link opens (at most REFINE_PASSES).
+
+Rows hold each patch's own hit fractions (1 for closed patches: no light is lost, the furnace holds
+at every patch whatever the clustering) and are not symmetrised: reciprocity A_i F_iC = sum_{j in C}
+A_j F_ji holds in expectation of the rays. Small emitters get exact columns and reciprocal rows as
+on the dense path (lighting.exact_columns). Memory and time grow with the number of links: at most
+rays_per_patch per patch, far fewer where distant clusters gather many hits.
+"""
+import numpy as np
+
+from .errors import InvalidScene
+from .solvers import SolveInfo, _Monitor, _relative, _rate, _Stop  # noqa: F401  (shared solver monitor)
+
+#: A cluster may take a link when its bounding radius is at most THETA times its gap to the receiver.
+THETA = 0.3
+#: ... and its normals agree: |sum A n| / sum A of its patches at least this.
+COHERENCE = 0.9
+#: A cluster link opens when F * rho * spread of B over the cluster exceeds this share of B_i.
+REFINE_ERROR = 0.002
+REFINE_PASSES = 3
+#: Bytes per link (int32 row, int32 column, float32 value, and the aggregation's temporaries).
+LINK_BYTES = 40
+#: Rows per block of the block Gauss-Seidel sweep.
+GS_BLOCK = 2048
+GS_MIN_BLOCKS = 8
+SOLVERS = ("jacobi", "gauss_seidel")
+
+
+class PatchTree:
+    """Cluster tree over patches; node ids 0..P-1 are the patches, P..P+N-1 the clusters.
+
+    anc[L, j]: node of patch j at depth L (0: its region's root; the patch itself once its run has
+    one patch). Node arrays (P+N,): area, centroid, radius, normal (area-weighted mean, not unit),
+    coherence, region, depth."""
+
+    def __init__(self, patches, region, lo, hi, area=None):
+        """area: (P,) m^2 each patch weighs with in its clusters (default patches.area): the visible
+        area, so that parts buried inside objects, which no ray reaches, do not dilute a cluster."""
+        P = len(patches)
+        self.n_patches = P
+        region = np.asarray(region, dtype=np.int64)
+        c = patches.centroid
+        n = patches.normal
+        axis = np.abs(n).argmax(axis=1)
+        orient = 2 * axis + (n[np.arange(P), axis] < 0)
+        rlo = np.full((region.max() + 1 if P else 0, 3), np.inf)
+        rhi = np.full_like(rlo, -np.inf)
+        np.minimum.at(rlo, region, c)
+        np.maximum.at(rhi, region, c)
+        q = (c - rlo[region]) / np.maximum(rhi[region] - rlo[region], 1e-12)
+        order = np.lexsort((_morton(np.clip((q * 1023).astype(np.int64), 0, 1023)), orient, region))
+        self.position = np.empty(P, dtype=np.int64)           # of each patch in the tree order
+        self.position[order] = np.arange(P)
+        rs = region[order]
+        size = np.bincount(rs)
+        start = np.concatenate([[0], np.cumsum(size)])[:-1]
+        pos = np.arange(P) - start[rs]
+        cnt = size[rs]
+        leaf_depth = np.ceil(np.log2(np.maximum(cnt, 1))).astype(np.int64)
+        D = int(leaf_depth.max()) + 1 if P else 1
+        anc = np.empty((D, P), dtype=np.int64)
+        next_id = P
+        for L in range(D):
+            k = (pos << L) // cnt
+            key = rs * (1 << D) + k
+            uniq, inv, members = np.unique(key, return_inverse=True, return_counts=True)
+            inv = inv.ravel()
+            single = members == 1
+            ids = np.empty(len(uniq), dtype=np.int64)
+            n_new = int((~single).sum())
+            ids[~single] = next_id + np.arange(n_new)
+            ids[single] = -1
+            next_id += n_new
+            node = ids[inv]
+            node = np.where(node < 0, order, node)
+            anc[L, order] = node
+        self.anc = anc
+        N = next_id
+        self.n_nodes = N
+        A = np.asarray(patches.area if area is None else area, dtype=np.float64)
+        self.area = np.zeros(N)
+        wc = np.zeros((N, 3))
+        wn = np.zeros((N, 3))
+        self.depth = np.zeros(N, dtype=np.int64)
+        nlo = np.full((N, 3), np.inf)
+        nhi = np.full((N, 3), -np.inf)
+        self.area[:P] = A
+        wc[:P] = A[:, None] * c
+        wn[:P] = A[:, None] * n
+        nlo[:P], nhi[:P] = lo, hi
+        for L in range(D):
+            a = anc[L]
+            inner = a >= P
+            ai = a[inner]
+            self.depth[ai] = L
+            self.area += np.bincount(ai, weights=A[inner], minlength=N)
+            for d in range(3):
+                wc[:, d] += np.bincount(ai, weights=A[inner] * c[inner, d], minlength=N)
+                wn[:, d] += np.bincount(ai, weights=A[inner] * n[inner, d], minlength=N)
+            np.minimum.at(nlo, ai, lo[inner])
+            np.maximum.at(nhi, ai, hi[inner])
+        self.depth[:P] = D
+        self.centroid = wc / np.maximum(self.area, 1e-300)[:, None]
+        self.normal = wn / np.maximum(self.area, 1e-300)[:, None]
+        self.coherence = np.linalg.norm(self.normal, axis=1)
+        self.radius = 0.5 * np.linalg.norm(nhi - nlo, axis=1)
+        self.region = np.zeros(N, dtype=np.int64)
+        self.region[:P] = region
+        for L in range(D):
+            self.region[anc[L]] = region
+
+    @property
+    def depth_count(self):
+        return self.anc.shape[0]
+
+    def pull(self, B):
+        """(P+N,C): B at the patches, the area-weighted mean of B over each cluster."""
+        P, N = self.n_patches, self.n_nodes
+        X = np.zeros((N, B.shape[1]))
+        X[:P] = B
+        A = self.area[:P]
+        for L in range(self.depth_count):
+            a = self.anc[L]
+            inner = a >= P
+            for ch in range(B.shape[1]):
+                X[:, ch] += np.bincount(a[inner], weights=A[inner] * B[inner, ch], minlength=N)
+        X[P:] /= np.maximum(self.area[P:], 1e-300)[:, None]
+        return X
+
+    def spread(self, B):
+        """(N_all,) sum over channels of the area-weighted standard deviation of B over each node."""
+        X = self.pull(B)
+        X2 = self.pull(B * B)
+        return np.sqrt(np.maximum(X2 - X * X, 0.0)).sum(axis=1)
+
+
+def _morton(q):
+    """Interleaved bits of three 10-bit integer coordinates (n,3) -> (n,) int64."""
+    out = np.zeros(len(q), dtype=np.int64)
+    for bit in range(10):
+        for d in range(3):
+            out |= ((q[:, d] >> bit) & 1) << (3 * bit + d)
+    return out
+
+
+class LinkTransport:
+    """Sparse links (row i, node C, F_iC) over a PatchTree; the interface of transport.Transport
+    (matvec, row_sums, area, nbytes, stats) plus the solve, refinement and region sums."""
+
+    method = "hierarchical"
+
+    def __init__(self, tree, hit_row, hit_col, hit_val, area, patch_normal, stats=None, fixed=None):
+        self.tree = tree
+        self.area = np.asarray(area, dtype=np.float64)
+        self.normal = patch_normal
+        P = tree.n_patches
+        order = np.argsort(np.asarray(hit_row, dtype=np.int64) * max(P, 1) + tree.position[hit_col])
+        self.hit_row = np.asarray(hit_row, dtype=np.int32)[order]         # sorted by row, then tree order
+        self.hit_col = np.asarray(hit_col, dtype=np.int32)[order]
+        self.hit_val = np.asarray(hit_val, dtype=np.float32)[order]
+        self.fixed = fixed          # (row, col, val) links that never aggregate (exact emitter columns)
+        self.stats = dict(stats or {})
+        self.min_depth = np.zeros(len(self.hit_row), dtype=np.int8)     # hits link no coarser than this
+        self.passes = 0
+        self.hit_target = self._targets(np.arange(len(self.hit_row)))
+        f = fixed if fixed is not None else (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+        r = np.concatenate([self.hit_row, f[0]]).astype(np.int64)
+        c = np.concatenate([self.hit_target, f[1]]).astype(np.int64)
+        v = np.concatenate([self.hit_val.astype(np.float64), f[2]])
+        self.row, self.col, self.val, inv = _merge(r, c, v, tree.n_nodes)
+        self.hit_link = inv[:len(self.hit_row)]
+        self._sort_links()
+
+    def __len__(self):
+        return len(self.area)
+
+    # ---------------------------------------------------------------- links
+    def _admissible(self, i, C):
+        t = self.tree
+        d = t.centroid[C] - t.centroid[i]
+        dist = np.linalg.norm(d, axis=1)
+        gap = dist - t.radius[i] - t.radius[C]
+        ok = (t.radius[C] <= THETA * gap) & (t.coherence[C] >= COHERENCE)
+        ok &= np.einsum("ij,ij->i", t.normal[C], d) < 0          # C faces i
+        ok &= np.einsum("ij,ij->i", self.normal[i], d) > 0        # C lies in front of i
+        return ok
+
+    def _targets(self, idx):
+        """Node each hit idx (ascending) links to: the coarsest admissible ancestor of its patch, no
+        coarser than its min_depth. Hits are in (row, tree) order, so the hits of one row that
+        share an ancestor are one run and the oracle runs once per run."""
+        t = self.tree
+        P = t.n_patches
+        i = self.hit_row[idx].astype(np.int64)
+        j = self.hit_col[idx].astype(np.int64)
+        md = self.min_depth[idx]
+        target = j.copy()
+        todo = np.arange(len(idx))
+        for L in range(t.depth_count - 1):
+            if todo.size == 0:
+                break
+            a = t.anc[L, j[todo]]
+            ii, mm = i[todo], md[todo]
+            head = np.ones(todo.size, dtype=bool)
+            head[1:] = (ii[1:] != ii[:-1]) | (a[1:] != a[:-1]) | (mm[1:] != mm[:-1])
+            h = np.flatnonzero(head)
+            ok = (a[h] >= P) & (mm[h] <= L)
+            if ok.any():
+                hk = h[ok]
+                ok[ok] = self._admissible(ii[hk], a[hk])
+            pick = ok[np.cumsum(head) - 1]
+            target[todo[pick]] = a[pick]
+            todo = todo[~pick]
+        return target
+
+    def _sort_links(self):
+        order = np.argsort(self.row, kind="stable")
+        if not np.array_equal(order, np.arange(len(order))):
+            self.row, self.col, self.val = self.row[order], self.col[order], self.val[order]
+            rank = np.empty_like(order)
+            rank[order] = np.arange(len(order))
+            self.hit_link = rank[self.hit_link]
+        self.ptr = np.searchsorted(self.row, np.arange(len(self) + 1))
+        t = self.tree
+        self.stats.update(links=int(len(self.val)), cluster_links=int((self.col >= t.n_patches).sum()),
+                          hits=int(len(self.hit_val)), clusters=int(t.n_nodes - t.n_patches),
+                          refine_passes=self.passes)
+
+    def refine(self, B, rho):
+        """Open cluster links whose error estimate is too large (see the module docstring), level by
+        level under the same B until none is: their hits link finer, the other links stay.
+        Returns the number of links opened."""
+        t = self.tree
+        spread = t.spread(B)
+        scale_all = np.maximum(B.sum(axis=1), 1e-3 * max(float(B.sum(axis=1).mean()), 1e-300))
+        rho_max = rho.max(axis=1)
+        opened = 0
+        for _ in range(t.depth_count):
+            cl = np.flatnonzero(self.col >= t.n_patches)
+            i, C = self.row[cl], self.col[cl]
+            bad = np.zeros(len(self.val), dtype=bool)
+            bad[cl[self.val[cl] * rho_max[i] * spread[C] > REFINE_ERROR * scale_all[i]]] = True
+            n_bad = int(bad.sum())
+            if n_bad == 0:
+                break
+            opened += n_bad
+            hits = np.flatnonzero(bad[self.hit_link])
+            self.min_depth[hits] = t.depth[self.hit_target[hits]] + 1
+            self.hit_target[hits] = self._targets(hits)
+            r, c, v, inv = _merge(self.hit_row[hits].astype(np.int64), self.hit_target[hits],
+                                  self.hit_val[hits].astype(np.float64), t.n_nodes)
+            keep = ~bad
+            new_index = np.cumsum(keep) - 1
+            self.hit_link = new_index[self.hit_link]
+            self.hit_link[hits] = int(keep.sum()) + inv
+            self.row = np.concatenate([self.row[keep], r])
+            self.col = np.concatenate([self.col[keep], c])
+            self.val = np.concatenate([self.val[keep], v])
+        if opened:
+            self.passes += 1
+            self._sort_links()
+        return opened
+
+    # ---------------------------------------------------------------- the Transport interface
+    def matvec(self, B):
+        """Irradiance H (P,3) = links @ pull(B), float64."""
+        B = np.asarray(B, dtype=np.float64)
+        return self._rows(self.tree.pull(B), 0, len(self))
+
+    def _rows(self, X, s, t):
+        a, b = self.ptr[s], self.ptr[t]
+        r = self.row[a:b] - s
+        v = self.val[a:b]
+        c = self.col[a:b]
+        return np.stack([np.bincount(r, weights=v * X[c, ch], minlength=t - s) for ch in range(X.shape[1])], 1)
+
+    def row_sums(self):
+        return np.bincount(self.row, weights=self.val, minlength=len(self))
+
+    def columns(self, cols):
+        """(P,k) F of every patch to the patches `cols` (their links as leaves)."""
+        cols = np.asarray(cols, dtype=np.int64)
+        out = np.zeros((len(self), len(cols)))
+        pos = np.full(self.tree.n_nodes, -1)
+        pos[cols] = np.arange(len(cols))
+        m = pos[self.col] >= 0
+        np.add.at(out, (self.row[m], pos[self.col[m]]), self.val[m])
+        return out
+
+    def region_sums(self, region):
+        """(hits, same) (P,): row sums, and the part reaching the row's own region (region: (P,))."""
+        reg = np.zeros(self.tree.n_nodes, dtype=np.int64)
+        reg[:len(self)] = region
+        P = self.tree.n_patches
+        inner = self.tree.anc >= P
+        for L in range(self.tree.depth_count):
+            reg[self.tree.anc[L][inner[L]]] = np.asarray(region)[inner[L]]
+        same = reg[self.col] == np.asarray(region)[self.row]
+        return self.row_sums(), np.bincount(self.row, weights=self.val * same, minlength=len(self))
+
+    def reciprocity_error(self):
+        """max over leaf pairs of |A_i F_ij - A_j F_ji| / max(A_i F_ij) (cluster links excluded)."""
+        P = len(self)
+        leaf = self.col < P
+        r, c, v = self.row[leaf], self.col[leaf], self.val[leaf]
+        G = dict(zip((r * P + c).tolist(), (self.area[r] * v).tolist()))
+        worst = max((abs(g - G.get((k % P) * P + k // P, 0.0)) for k, g in G.items()), default=0.0)
+        return worst / max(max(G.values(), default=1.0), 1e-30)
+
+    @property
+    def nbytes(self):
+        return int(self.row.nbytes + self.col.nbytes + self.val.nbytes + self.hit_row.nbytes
+                   + self.hit_col.nbytes + self.hit_val.nbytes + self.hit_target.nbytes)
+
+    # ---------------------------------------------------------------- solve
+    def solve(self, name, rho, e, tol=1e-4, maxiter=None, callback=None, x0=None):
+        """B with (I - R links pull) B = e by Jacobi or block Gauss-Seidel; between converged solves
+        the links are refined (refine) and the solve resumes from the last B."""
+        if name not in SOLVERS:
+            raise InvalidScene(f"solver {name!r} needs the dense transport; the hierarchical one solves with "
+                               + " or ".join(SOLVERS))
+        if (rho >= 1).any() or (rho < 0).any():
+            raise InvalidScene("reflectance must be in [0, 1) for the radiosity system to be solvable")
+        mon = _Monitor(name, tol, maxiter, callback, float(rho.max()) if rho.size else 0.0)
+        maxiter = maxiter or 5000
+        B = e.copy() if x0 is None else np.array(x0, dtype=np.float64)
+        k = 0
+        opened = 0
+        try:
+            while True:
+                B, k, done = self._iterate(name, rho, e, B, mon, k, maxiter)
+                if not done or self.passes >= REFINE_PASSES:
+                    break
+                n_open = self.refine(B, rho)
+                opened += n_open
+                if n_open == 0:
+                    break
+                mon.info.converged = False
+        except _Stop:
+            pass
+        self.stats["links_opened"] = opened
+        return B, mon.finish()
+
+    def _iterate(self, name, rho, e, B, mon, k, maxiter):
+        P = len(self)
+        step = max(1, min(GS_BLOCK, -(-P // GS_MIN_BLOCKS)))
+        blocks = [(s, min(P, s + step)) for s in range(0, P, step)] if name == "gauss_seidel" else [(0, P)]
+        t = self.tree
+        while k < maxiter:
+            X = t.pull(B)
+            Bj = e + rho * self._rows(X, 0, P)
+            if mon.step(k, _relative(Bj - B, e), B):
+                return B, k, True
+            if len(blocks) == 1:
+                B = Bj
+            else:
+                A = t.area[:P]
+                for s, u in blocks:
+                    Bn = e[s:u] + rho[s:u] * self._rows(X, s, u)
+                    dB = Bn - B[s:u]
+                    B[s:u] = Bn
+                    X[s:u] = Bn
+                    for L in range(t.depth_count):        # keep the cluster means current
+                        a = t.anc[L, s:u]
+                        inner = a >= P
+                        if inner.any():
+                            np.add.at(X, a[inner], (A[s:u][inner] / t.area[a[inner]])[:, None] * dB[inner])
+            k += 1
+        mon.step(k, _relative(e - B + rho * self.matvec(B), e), B)
+        return B, k, False
+
+
+def _merge(r, c, v, n_nodes):
+    """Links (row, col, val) with duplicates summed, and the link of each input entry."""
+    key = r * n_nodes + c
+    uk, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    return uk // n_nodes, uk % n_nodes, np.bincount(inv, weights=v, minlength=len(uk)), inv
+
+
+def link_memory(n_patches, rays_per_patch):
+    """Peak bytes of the hierarchical transport for n_patches (plus 200 MB for everything else)."""
+    return int(LINK_BYTES * n_patches * rays_per_patch * 0.5 + 200e6)

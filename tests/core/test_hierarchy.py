@@ -1,0 +1,182 @@
+"""Hierarchical transport (core/hierarchy.py): sparse links to patches and clusters, refined where
+the light changes, against the furnace, energy balance, closed-form exchange and the dense path."""
+import numpy as np
+import pytest
+
+from radiosity_addon.core import InvalidScene, PointLight, bake, hierarchy
+from radiosity_addon.core.closed_forms import parallel_rectangles, point_to_parallel_rectangle
+from radiosity_addon.core.scenes import cornell_box
+
+from .builders import SceneBuilder, points_on_face
+from .test_gather import _furnace_scene
+
+bake_module = __import__("radiosity_addon.core.bake", fromlist=["bake"])
+
+
+def _links_to_region(T, rows, region):
+    """sum over rows of A_i * (F of row i into the nodes of `region`)."""
+    m = np.isin(T.row, rows) & (T.tree.region[T.col] == region)
+    return float((T.area[T.row[m]] * T.val[m]).sum())
+
+
+def test_furnace_at_every_patch_and_point():
+    """Contacts, intersecting boxes, a 1 mm crevice, a box against the wall, every face emitting 1 and
+    reflecting 0.5: B = 2 at every patch open to the scene and at every surface point, with links to
+    clusters; uniform B opens no link."""
+    scene = _furnace_scene()
+    result = bake(scene, patch_size=0.25, transport="hierarchical", tolerance=1e-7)
+    T = result.transport
+    assert result.stats["transport"] == "hierarchical"
+    assert T.stats["cluster_links"] > 0.1 * T.stats["links"]
+    assert T.stats["links"] < T.stats["hits"]
+    assert T.stats["links_opened"] == 0
+    hidden = result._context["hidden"]
+    inside = (hidden["valid"] == 0) & (hidden["contact"] == 0)      # wholly inside an object
+    np.testing.assert_allclose(result.radiosity[~inside], 2.0, rtol=1e-3)
+    np.testing.assert_allclose(result.radiosity[inside], 1.0)        # its emission only
+    rng = np.random.default_rng(4)
+    f = rng.integers(0, scene.n_faces, 2000)
+    x = np.concatenate([points_on_face(scene, k, 1, rng) for k in f])
+    n = scene.face_normal[f] * np.where(scene.two_sided[f] & (rng.random(len(f)) < 0.5), -1.0, 1.0)[:, None]
+    B, valid = result.radiosity_at(x, n, f, return_valid=True)
+    assert valid.mean() > 0.9
+    np.testing.assert_allclose(B[valid], 2.0, rtol=0.01)
+
+
+def _closed_room_with_lamp():
+    """Closed 3 x 2 x 2 room of mixed reflectances, a 0.5 m emitting square under the ceiling, a box on
+    the floor (its bottom touching it)."""
+    b = SceneBuilder()
+    b.grid(0, 3, 0, 2, 0.0, 6, rho=(0.7, 0.5, 0.3))
+    b.box((0, 0, 0), (3, 2, 2), rho=0.6, outward=False, skip=("bottom",))
+    b.box((0.5, 0.5, 0.0), (1.2, 1.1, 0.8), rho=(0.2, 0.8, 0.4))
+    b.face([(1.25, 0.75, 1.99), (1.25, 1.25, 1.99), (1.75, 1.25, 1.99), (1.75, 0.75, 1.99)], 0.0, 10.0)
+    return b.scene()
+
+
+def test_energy_balance_in_a_closed_room():
+    """All light emitted is absorbed: sum A_i E_i = sum A_i (1 - rho_i) H_i over the visible patch
+    areas, within 1%; and the hierarchy agrees with the dense transport per patch."""
+    scene = _closed_room_with_lamp()
+    result = bake(scene, patch_size=0.2, transport="hierarchical")
+    A = result.patch_visible_area[:, None]
+    emitted = (A * result.emission).sum(axis=0)
+    absorbed = (A * (1 - result.reflectance) * result.irradiance).sum(axis=0)
+    np.testing.assert_allclose(absorbed, emitted, rtol=0.01)
+    dense = bake(scene, patch_size=0.2, transport="dense")
+    assert dense.stats["transport"] == "dense"
+    Bd, Bh = dense.radiosity.sum(axis=1), result.radiosity.sum(axis=1)
+    w = A[:, 0]
+    assert np.sqrt((w * (Bh - Bd) ** 2).sum() / (w * Bd ** 2).sum()) < 0.02
+    assert abs((w * Bh).sum() / (w * Bd).sum() - 1) < 0.005
+
+
+def test_parallel_plates_exchange_the_closed_form_through_cluster_links_both_ways():
+    """Two 1 m squares 1 m apart, facing, each cut into 64 patches: the links from one plate into the
+    other carry A F_12 of the closed form (within 3%, the rays' noise is about 1%), both ways
+    (reciprocity of the link transport), and most of them go to clusters."""
+    b = SceneBuilder()
+    b.grid(0, 1, 0, 1, 0.0, 8, up=True)
+    b.grid(0, 1, 0, 1, 1.0, 8, up=False, emission=1.0)
+    scene = b.scene()
+    result = bake(scene, patch_size=0.125, transport="hierarchical")
+    T = result.transport
+    lower = np.flatnonzero(result.patches.centroid[:, 2] < 0.5)
+    upper = np.flatnonzero(result.patches.centroid[:, 2] > 0.5)
+    assert len(lower) == len(upper) == 64
+    r_low, r_up = T.tree.region[lower[0]], T.tree.region[upper[0]]
+    exact = parallel_rectangles(1.0, 1.0, 1.0)
+    g12 = _links_to_region(T, lower, r_up)
+    g21 = _links_to_region(T, upper, r_low)
+    assert g12 == pytest.approx(exact, rel=0.03)
+    assert g21 == pytest.approx(exact, rel=0.03)
+    assert g12 == pytest.approx(g21, rel=0.03)
+    cl = (T.col >= T.tree.n_patches)
+    assert cl.sum() > 0.5 * len(T.col)
+
+
+def test_a_far_finely_cut_plate_is_a_few_links():
+    """A 1 m plate of 1024 faces 6 m away, facing a small receiver: the receiver's rays hit many of its
+    patches, but its links to it are a handful of clusters."""
+    b = SceneBuilder()
+    b.face([(0, 0, 0), (0.1, 0, 0), (0.1, 0.1, 0), (0, 0.1, 0)])          # receiver, up
+    b.grid(-0.45, 0.55, -0.45, 0.55, 6.0, 32, up=False, emission=1.0)      # far plate, down
+    scene = b.scene()
+    result = bake(scene, patch_size=0.03, transport="hierarchical", rays_per_patch=4096)
+    T = result.transport
+    recv = np.flatnonzero(result.patches.centroid[:, 2] < 1)
+    hits = np.isin(T.hit_row, recv)
+    assert len(np.unique(T.hit_col[hits])) > 50
+    links = np.isin(T.row, recv)
+    assert links.sum() <= 4 * len(recv)
+    # and carry the plate's form factor (the receiver is small: about the point value at its centre)
+    exact = point_to_parallel_rectangle(-0.5, 0.5, -0.5, 0.5, 6.0)
+    assert T.row_sums()[recv].mean() == pytest.approx(exact, rel=0.2)
+
+
+def _shadowed_floor():
+    """A 4 x 4 m floor (16 x 16 faces) under a point lamp with a 1 m square blocker between them,
+    and a wall at x = 4 that sees the floor: the floor has a hard shadow edge."""
+    b = SceneBuilder()
+    b.grid(0, 4, 0, 4, 0.0, 16, rho=0.8)
+    b.face([(1.5, 1.5, 1.0), (1.5, 2.5, 1.0), (2.5, 2.5, 1.0), (2.5, 1.5, 1.0)], 0.5)          # blocker, down
+    b.face([(4, 0, 0), (4, 0, 3), (4, 4, 3), (4, 4, 0)], 0.5)                                     # wall, -x
+    return b.scene([PointLight(np.array([2.0, 2.0, 2.5]), np.full(3, 200.0))])
+
+
+def test_refinement_opens_the_links_to_clusters_across_the_shadow_edge(monkeypatch):
+    """Without refinement some links go to floor clusters that straddle the shadow edge; refinement
+    opens exactly those (each kept cluster link's error estimate is below the threshold), keeps the
+    links to clusters wholly in light or shadow, and moves the wall closer to the dense result."""
+    scene = _shadowed_floor()
+    dense = bake(scene, patch_size=0.25, transport="dense")
+    monkeypatch.setattr(hierarchy, "REFINE_PASSES", 0)
+    coarse = bake(scene, patch_size=0.25, transport="hierarchical")
+    monkeypatch.undo()
+    fine = bake(scene, patch_size=0.25, transport="hierarchical")
+    assert fine.transport.stats["links_opened"] > 0
+    assert coarse.transport.stats["links_opened"] == 0
+
+    def straddling(result):
+        T = result.transport
+        spread = T.tree.spread(result.radiosity)
+        cl = T.col >= T.tree.n_patches
+        i, C = T.row[cl], T.col[cl]
+        err = T.val[cl] * result.reflectance[i].max(axis=1) * spread[C]
+        return int((err > hierarchy.REFINE_ERROR * result.radiosity[i].sum(axis=1)).sum()), int(cl.sum())
+
+    bad_coarse, n_coarse = straddling(coarse)
+    bad_fine, n_fine = straddling(fine)
+    assert bad_coarse > 0 and bad_fine <= 0.01 * bad_coarse
+    assert n_fine > 0.5 * n_coarse                 # most cluster links stay: only the edge opens
+    wall = np.flatnonzero(dense.patches.centroid[:, 0] > 3.99)
+    assert wall.size
+    err = lambda r: np.abs(r.radiosity[wall].sum(1) - dense.radiosity[wall].sum(1)).mean() / dense.radiosity[wall].sum(1).mean()
+    assert err(fine) < 0.02
+    assert err(fine) <= err(coarse) + 1e-3
+
+
+def test_hierarchical_agrees_with_dense_on_the_cornell_box():
+    scene, _ = cornell_box()
+    d = bake(scene, transport="dense")
+    h = bake(scene, transport="hierarchical")
+    A = d.patch_visible_area
+    Bd, Bh = d.radiosity.sum(axis=1), h.radiosity.sum(axis=1)
+    lit = Bd > 1e-3 * Bd.max()
+    assert np.sqrt((A[lit] * (Bh - Bd)[lit] ** 2).sum() / (A[lit] * Bd[lit] ** 2).sum()) < 0.01
+    np.testing.assert_allclose(h.face_radiosity, d.face_radiosity, rtol=0.01, atol=1e-3 * Bd.max())
+    assert h.stats["transport_bytes"] < d.stats["transport_bytes"] * 2
+
+
+def test_auto_transport_and_bad_input(monkeypatch):
+    scene = _closed_room_with_lamp()
+    assert bake(scene, patch_size=0.5).stats["transport"] == "dense"
+    monkeypatch.setattr(bake_module, "AUTO_HIERARCHICAL_PATCHES", 10)
+    assert bake(scene, patch_size=0.5).stats["transport"] == "hierarchical"
+    assert bake(scene, patch_size=0.5, solver="direct").stats["transport"] == "dense"
+    with pytest.raises(InvalidScene, match="dense"):
+        bake(scene, patch_size=0.5, transport="hierarchical", solver="direct")
+    with pytest.raises(InvalidScene, match="clustered"):
+        bake(scene, patch_size=0.5, transport="hierarchical", form_factors="raycast")
+    with pytest.raises(InvalidScene, match="unknown transport"):
+        bake(scene, patch_size=0.5, transport="sparse")
