@@ -374,15 +374,26 @@ def _check_links(n_patches, opts):
 
 def _links(scene, elements, layout, info, exact_args):
     """LinkTransport of the clustered rays' hits: exact links to small emitters replace the rays' hits
-    on them (their own rows stay ray-sampled); rows of patches none of whose rays escaped are scaled
-    to sum 1."""
+    on them (their own rows stay ray-sampled); the other hits are made reciprocal and balanced as on
+    the dense path (hierarchy.symmetric_hits, balance_links); rows of patches none of whose rays
+    escaped are then scaled to sum exactly 1."""
     area = _visible_area(layout, info)
     P = len(layout)
     r, c, v = info.pop("hits")
     fixed = [np.zeros(0, dtype=np.int64)] * 2 + [np.zeros(0)]
     em_cols = []
+    raw_rows = np.bincount(r, weights=v, minlength=P)
     for cols, exact, _ in exact_columns(*exact_args):
         em_cols.append(cols)
+        exact = exact * (info["valid"] > 0)[:, None]
+        # reciprocity: all the receivers together take A_j times the share of the emitter's own rays
+        # that reach something (1 in a closed room), as the dense path's balance makes them; the exact
+        # columns keep their shape (their quadrature at receivers beside the emitter loses ~0.5%).
+        # Only a small correction: an emitter whose light goes mostly into contacts or hidden patches
+        # keeps its columns
+        got = (area[:, None] * exact).sum(axis=0)
+        want = area[cols] * np.where(info["closed"][cols], 1.0, raw_rows[cols])
+        exact = exact * np.where(got > 0, np.clip(want / np.where(got > 0, got, 1.0), 0.95, 1.05), 1.0)[None]
         ii, kk = np.nonzero((exact > 0) & (info["valid"][cols] > 0)[None])
         fixed = [np.concatenate([fixed[0], ii]), np.concatenate([fixed[1], cols[kk]]),
                  np.concatenate([fixed[2], exact[ii, kk]])]
@@ -395,14 +406,33 @@ def _links(scene, elements, layout, info, exact_args):
         em[np.concatenate(em_cols)] = True
         keep &= ~em[c]
     r, c, v = r[keep], c[keep], v[keep]
-    hit_sum = np.bincount(r, weights=v, minlength=P)
     fixed_sum = np.bincount(fixed[0], weights=fixed[2], minlength=P)
+    # reciprocity and row balance as on the dense path, over the pairs rays found either way; the rows
+    # of small emitters keep their own rays (their columns are exact)
+    if em_cols:
+        own = em[r]
+        er, ec, ev = r[own], c[own], v[own]
+        r, c, v = r[~own], c[~own], v[~own]
+    r, c, v = hierarchy.symmetric_hits(r, c, v, area)
+    n = info["rays_per_patch"] * np.maximum(info["valid"], 1e-9)
+    rel_err = np.sqrt((1 - np.minimum(raw_rows, 1)) / (np.maximum(raw_rows, 1e-12) * n))
+    target = np.where(info["escaped"] == 0, 1.0, np.where(rel_err <= 0.01, raw_rows, np.nan)) - fixed_sum
+    if em_cols:
+        target[em] = np.nan
+    v = hierarchy.balance_links(r, c, v, area, np.maximum(target, 0.0))
+    if em_cols:
+        r, c, v = np.concatenate([r, er]), np.concatenate([c, ec]), np.concatenate([v, ev])
+    hit_sum = np.bincount(r, weights=v, minlength=P)
     scale = np.ones(P)
     # no ray escaped: the patch's rays that reached a back face started inside another object (a
     # point beside an intersection); the row is closed, its hits stand for all of its light
     closed = (info["escaped"] == 0) & (hit_sum > 0)
     scale[closed] = np.maximum(1.0 - fixed_sum[closed], 0.0) / hit_sum[closed]
     v = v * scale[r]
+    # exact columns alone: no row above 1, and a closed row that only they fill sums to 1
+    only = (info["escaped"] == 0) & (hit_sum == 0) & (fixed_sum > 0)
+    norm = np.where(only, fixed_sum, np.maximum(fixed_sum, 1.0))
+    fixed[2] = fixed[2] / np.where(norm > 0, norm, 1.0)[fixed[0]]
     tree = PatchTree(layout, regions(scene)[layout.face], *layout.bounds(elements), area=area)
     stats = {"rays_per_patch": info["rays_per_patch"], "closed_patches": int(info["closed"].sum()),
              "valid_share_min": float(info["valid"].min()) if P else 1.0,
@@ -460,7 +490,8 @@ def _light_and_solve(scene, elements, layout, patches, transport, ctx, prog, sta
     emission = layout.emission
     e = emission + rho * direct
     t = time.perf_counter()
-    tol = ctx["tolerance"]
+    tol = solve_tolerance(ctx["tolerance"], e, rho * transport.matvec(e), float(rho.max()) if rho.size else 0.0)
+    stats["solve_tolerance"] = tol
 
     def on_iteration(k, res, B):
         # residual falls from about 1 to tol: show log-progress along the way
@@ -489,6 +520,26 @@ def _light_and_solve(scene, elements, layout, patches, transport, ctx, prog, sta
                  peak_rss_bytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, timings=timings)
     prog(1.0, "done")
     return Result(scene, elements, layout, patches, transport, ctx, emission, rho, direct, B, stats, info)
+
+
+#: solve_tolerance never tightens the requested tolerance below this times 1 / (1 - rho_max): twice
+#: the residual float32 products can resolve (solvers._Monitor.floor)
+TIGHTEST_TOLERANCE = 2e-6
+
+
+def solve_tolerance(tol, e, first_bounce, rho_max=0.0):
+    """The solvers' tolerance for a requested `tol`. Their residual is relative to ||e||, which a
+    small bright emitter dominates (a 0.1 m lamp square of 2000 W/m^2 in a room: the walls were left
+    1% short at tol 1e-4). Where the first bounce rho F e is smaller than e, the tolerance shrinks by
+    that ratio, so the residual is tol relative to the light the surfaces reflect; never below
+    TIGHTEST_TOLERANCE / (1 - rho_max) (nor above tol)."""
+    full = np.linalg.norm(e, axis=0)
+    live = full > 0
+    if not live.any():
+        return tol
+    ratio = float(np.min(np.linalg.norm(first_bounce, axis=0)[live] / full[live]))
+    tightest = TIGHTEST_TOLERANCE / max(1e-3, 1.0 - rho_max)
+    return float(max(tol * min(ratio, 1.0), min(tol, tightest)))
 
 
 def _ensure_rays(scene, elements, ctx):

@@ -390,6 +390,38 @@ class LinkTransport:
         return B, k, False
 
 
+def symmetric_hits(r, c, v, area):
+    """Leaf entries over the union of the pairs (i, j) and (j, i), made reciprocal as the dense
+    path's transport.symmetrize does: G_ij = A_i A_j (F_ij + F_ji) / (A_i + A_j), the
+    inverse-variance mean of the two ray estimates; returns (i, j, G_ij / A_i)."""
+    P = len(area)
+    zeros = np.zeros(len(v))
+    key = np.concatenate([r * P + c, c * P + r])
+    uk, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    fwd = np.bincount(inv, weights=np.concatenate([v, zeros]), minlength=len(uk))
+    back = np.bincount(inv, weights=np.concatenate([zeros, v]), minlength=len(uk))
+    i, j = uk // P, uk % P
+    return i, j, area[j] * (fwd + back) / (area[i] + area[j])
+
+
+def balance_links(i, j, val, area, target, iterations=100, tol=1e-5):
+    """transport.balance on sparse entries: F_ij <- d_i F_ij d_j (reciprocity kept) until rows with
+    a finite target sum to it and no row sums above 1. Returns the scaled values."""
+    P = len(area)
+    target = np.minimum(target, 1.0)
+    fixed = np.isfinite(target)
+    d = np.ones(P)
+    s = np.bincount(i, weights=val, minlength=P)
+    for _ in range(iterations):
+        want = np.where(fixed, target, np.minimum(s, 1.0))
+        if not len(s) or np.abs(s - want).max() < tol:
+            break
+        d *= np.sqrt(np.where((s > 0) & (want > 0), want / np.maximum(s, 1e-30), 1.0))
+        s = d * np.bincount(i, weights=val * d[j], minlength=P)
+    return val * d[i] * d[j]
+
+
 def _merge(r, c, v, n_nodes):
     """Links (row, col, val) with duplicates summed, and the link of each input entry."""
     key = r * n_nodes + c
