@@ -174,7 +174,45 @@ def cluster(scene, elements, size, signature=None):
     key[small, 3:6] = cell3[small]
     key[small, 6] = cone[small] * 2 + emits[small]
     key[small, 7] = rho[small] @ np.array([1, 1 << 20, 1 << 40])
+    if signature is not None:
+        # cells whose sides do not all share one signature hold a shadow edge or a contact: cut them
+        # into cells of half the size (REFINE_LEVELS times), where the elements are small enough
+        key = np.concatenate([key, np.zeros((len(key), 1), dtype=np.int64)], axis=1)
+        for level in range(1, REFINE_LEVELS + 1):
+            edge = _mixed_cells(key)
+            if not edge.any():
+                break
+            cs = size / 2 ** level
+            fine2 = np.floor((uv - lo[elements.face]) / cs).astype(np.int64)
+            fine3 = np.floor(elements.centroid[e] / cs + GRID_OFFSET).astype(np.int64)
+            eb, es = edge & big, edge & small
+            key[eb, 3:5] = fine2[e[eb]]
+            key[es, 3:6] = fine3[es]
+            key[edge, 9] = level
     return _build(scene, elements, sides, key)
+
+
+#: Cells that hold more than one light signature are cut into halves this many times.
+REFINE_LEVELS = 1
+
+
+def _mixed_cells(key):
+    """(n,) bool: the side's cell (its key without the signature, column 8) holds a jump in the light:
+    direct light two or more signature bins apart (a factor 4: a shadow edge, not a smooth falloff,
+    which crosses one bin at a time) or different enclosure or sky bins (a contact, a crevice)."""
+    cell_key = np.delete(key, 8, axis=1)
+    _, cell = np.unique(cell_key, axis=0, return_inverse=True)
+    cell = cell.ravel()
+    sig = key[:, 8]
+    n = cell.max() + 1 if len(cell) else 0
+    out = np.zeros(len(sig), dtype=bool)
+    for part, jump in ((sig // 16, 2), ((sig // 4) % 4, 1), (sig % 4, 1)):    # see refine.light_signature
+        lo = np.full(n, np.iinfo(np.int64).max)
+        hi = np.full(n, np.iinfo(np.int64).min)
+        np.minimum.at(lo, cell, part)
+        np.maximum.at(hi, cell, part)
+        out |= (hi - lo)[cell] >= jump
+    return out
 
 
 def sample_points(patches, elements, u):

@@ -3,7 +3,7 @@ the light changes, against the furnace, energy balance, closed-form exchange and
 import numpy as np
 import pytest
 
-from radiosity_addon.core import InvalidScene, PointLight, bake, hierarchy
+from radiosity_addon.core import InvalidScene, PointLight, bake, clusters, hierarchy
 from radiosity_addon.core.closed_forms import parallel_rectangles, point_to_parallel_rectangle
 from radiosity_addon.core.scenes import cornell_box
 
@@ -180,3 +180,39 @@ def test_auto_transport_and_bad_input(monkeypatch):
         bake(scene, patch_size=0.5, transport="hierarchical", form_factors="raycast")
     with pytest.raises(InvalidScene, match="unknown transport"):
         bake(scene, patch_size=0.5, transport="sparse")
+
+
+def test_patches_are_smaller_along_the_shadow_edge(monkeypatch):
+    """Patches follow the light: on a floor of 10 cm faces under a lamp and a square blocker, the
+    patches within 0.2 m of the shadow's edge (the blocker's projection from the lamp) are on average
+    less than 0.4 times the size of the others (cells across the edge are halved, clusters.
+    REFINE_LEVELS); without the halving only the split along the edge makes them smaller; and no
+    patch straddles the edge."""
+    b = SceneBuilder()
+    b.grid(0, 4, 0, 4, 0.0, 40, rho=0.8)                                                       # 10 cm faces
+    b.face([(1.5, 1.5, 1.0), (1.5, 2.5, 1.0), (2.5, 2.5, 1.0), (2.5, 1.5, 1.0)], 0.5)           # blocker, down
+    scene = b.scene([PointLight(np.array([2.0, 2.0, 2.5]), np.full(3, 200.0))])
+    half = 0.5 * 2.5 / 1.5                                  # the shadow: a square of half side 0.833 m
+    edge_dist = lambda p: np.abs(np.maximum(np.abs(p[:, 0] - 2), np.abs(p[:, 1] - 2)) - half)
+
+    def sizes(result):
+        lay = result.layout
+        floor = np.flatnonzero(lay.centroid[:, 2] < 0.01)
+        near = edge_dist(lay.centroid[floor]) < 0.2
+        return lay.area[floor][near].mean() / lay.area[floor][~near].mean(), floor
+
+    result = bake(scene, patch_size=0.5)
+    ratio, floor = sizes(result)
+    assert ratio < 0.4
+    monkeypatch.setattr(clusters, "REFINE_LEVELS", 0)
+    assert sizes(bake(scene, patch_size=0.5))[0] > 0.5
+    lay, el = result.layout, result.elements
+    # every floor patch lies on one side of the edge (its members' centres are all in or all out)
+    mp = lay.member_patch
+    e = lay.members[:, 0]
+    c = el.centroid[e]
+    inside = np.maximum(np.abs(c[:, 0] - 2), np.abs(c[:, 1] - 2)) < half
+    on_floor = np.isin(mp, floor) & (edge_dist(c) > 0.06)   # element centres clear of the edge itself
+    mixed = np.bincount(mp[on_floor], weights=inside[on_floor], minlength=len(lay))
+    count = np.bincount(mp[on_floor], minlength=len(lay))
+    assert ((mixed > 0) & (mixed < count)).sum() == 0
