@@ -33,6 +33,7 @@ def main():
         w.writeheader()
         w.writerows(rows)
     import matplotlib
+    import matplotlib.ticker
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     cyc = [r for r in rows if r["who"] == "cycles"]
@@ -53,6 +54,10 @@ def main():
     a = d["args"]
     ax.set_title(f"Cornell box lightmaps {a['size']}x{a['size']} per object vs Cycles {a['ref_samples']} x 2 seeds",
                  fontsize=9)
+    fmt = matplotlib.ticker.FormatStrFormatter("%g")
+    ax.xaxis.set_major_formatter(fmt)
+    ax.yaxis.set_major_formatter(fmt)
+    ax.yaxis.set_minor_formatter(fmt)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
