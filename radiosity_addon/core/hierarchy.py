@@ -240,6 +240,10 @@ class LinkTransport:
             rank = np.empty_like(order)
             rank[order] = np.arange(len(order))
             self.hit_link = rank[self.hit_link]
+        # compact types: 12 bytes per link, 21 per kept ray hit
+        self.row, self.col = self.row.astype(np.int32), self.col.astype(np.int32)
+        self.val = self.val.astype(np.float32)
+        self.hit_link, self.hit_target = self.hit_link.astype(np.int32), self.hit_target.astype(np.int32)
         self.ptr = np.searchsorted(self.row, np.arange(len(self) + 1))
         t = self.tree
         self.stats.update(links=int(len(self.val)), cluster_links=int((self.col >= t.n_patches).sum()),
