@@ -34,8 +34,8 @@ from radiosity_addon.core import Scene, bake  # noqa: E402
 from radiosity_addon.core.scenes import cornell_box  # noqa: E402
 
 #: default patch sizes (metres) and the reference's, per scene
-SCENES = {"cornell": ((0.06, 0.04, 0.03, 0.02, 0.014), 0.01),
-          "spot": ((0.4, 0.25, 0.15, 0.1, 0.07), 0.05)}
+SCENES = {"cornell": ((0.06, 0.04, 0.03, 0.02), 0.014),
+          "spot": ((0.4, 0.25, 0.15, 0.1), 0.07)}
 CONFIGS = {
     "uniform": dict(form_factors="raycast"),
     "adaptive": dict(form_factors="auto", transport="dense"),

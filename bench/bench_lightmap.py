@@ -14,7 +14,8 @@ one object at a time (objects share materials), at each --samples, and twice (se
 --ref-samples for the reference. Compared: texels wholly inside the UV islands (coverage 1; border
 texels are filtered differently by the two), per texel as bench/metrics.py does per corner (rms of
 the RGB difference over rms of the reference, noise-corrected by the two reference seeds).
-Results also go to bench/results/lightmap.json.
+Results also go to bench/results/lightmap.json; the reference images to bench/refs/ (gitignored), reused
+by later runs with the same size, UV method, step, reference samples, geometry and UV layout.
 """
 import argparse
 import json
@@ -109,6 +110,53 @@ def cycles_texture_bake(objs, size, samples, seed):
     return out, seconds
 
 
+def _ref_path(args):
+    return os.path.join(HERE, "refs", f"lightmap_{args.size}_{args.uv}_{args.step:g}_{args.ref_samples}.npz")
+
+
+def _layout_hash(objs):
+    """Hash of the compared objects' vertex positions and RadiosityLightmap UVs: a stored reference
+    is only used for the same geometry and layout."""
+    import hashlib
+    h = hashlib.sha256(bpy.app.version_string.encode())
+    for o in objs:
+        me = o.data
+        co = np.zeros(len(me.vertices) * 3)
+        me.vertices.foreach_get("co", co)
+        uv = np.zeros(len(me.loops) * 2)
+        me.uv_layers[UV_NAME].data.foreach_get("uv", uv)
+        h.update(o.name.encode())
+        h.update(np.round(co, 6).tobytes())
+        h.update(np.round(uv, 6).tobytes())
+    return h.hexdigest()
+
+
+def save_reference(args, objs, seed, vals, seconds):
+    """Keep a reference seed's images in bench/refs/ (gitignored), keyed by the layout hash."""
+    path = _ref_path(args)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    data = dict(np.load(path)) if os.path.exists(path) else {}
+    if str(data.get("hash", "")) != _layout_hash(objs):
+        data = {}
+    for k, v in vals.items():
+        data[f"{seed}/{k}"] = v.astype(np.float32)
+    data[f"{seed}/__seconds"] = np.float64(seconds)
+    data["hash"] = np.array(_layout_hash(objs))
+    np.savez_compressed(path, **data)
+
+
+def load_reference(args, objs):
+    """[(values, seconds)] per seed from bench/refs/, or None when missing or for another layout."""
+    path = _ref_path(args)
+    if not os.path.exists(path):
+        return None
+    data = np.load(path)
+    if str(data["hash"]) != _layout_hash(objs) or any(f"{s}/__seconds" not in data for s in (0, 1)):
+        return None
+    return [({o.name: data[f"{s}/{o.name}"].astype(np.float64) for o in objs}, float(data[f"{s}/__seconds"]))
+            for s in (0, 1)]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, default=128)
@@ -138,10 +186,16 @@ def main(argv=None):
     keep = {o.name: full_texels(o, args.size) for o in objs}
     ours = {o.name: pixels(bpy.data.images[f"{o.name} Radiosity"])[keep[o.name]] for o in objs}
     seeds = []
+    cached = load_reference(args, objs)
     for seed in (0, 1):
-        vals, sec = cycles_texture_bake(objs, args.size, args.ref_samples, seed)
+        if cached is not None:
+            vals, sec = cached[seed]
+            print(f"Cycles reference {args.ref_samples} samples, seed {seed}: stored ({sec:.1f} s when baked)")
+        else:
+            vals, sec = cycles_texture_bake(objs, args.size, args.ref_samples, seed)
+            save_reference(args, objs, seed, vals, sec)
+            print(f"Cycles reference {args.ref_samples} samples, seed {seed}: {sec:.1f} s")
         seeds.append({k: v[keep[k]] for k, v in vals.items()})
-        print(f"Cycles reference {args.ref_samples} samples, seed {seed}: {sec:.1f} s")
     ref = {k: np.stack([s[k] for s in seeds]) for k in keep}
     table = metrics.compare(ours, ref)
     print(metrics.format_table(table, f"add-on texels vs Cycles {args.ref_samples} x 2 seeds "

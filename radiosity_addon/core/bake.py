@@ -44,7 +44,7 @@ from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_me
 FORM_FACTORS = ("auto",) + METHODS
 TRANSPORTS = ("auto", "dense", "hierarchical")
 #: transport="auto" is dense up to this many patches and hierarchical beyond (when the solver allows)
-AUTO_HIERARCHICAL_PATCHES = 6000
+AUTO_HIERARCHICAL_PATCHES = 12000
 #: Methods that solve on clusters of element sides (the others need one convex patch per element).
 CLUSTERED = ("auto", "montecarlo")
 
@@ -156,13 +156,14 @@ class Result:
                                               target_error=target_error)
         return (H, valid) if return_valid else H
 
-    def radiosity_at(self, points, normals, faces, return_valid=False, progress=None):
+    def radiosity_at(self, points, normals, faces, return_valid=False, progress=None, target_error=None):
         """(N,3) W/m^2 leaving surface points on faces (N,): the face's emission on that side plus its
-        reflectance times irradiance_at (Blender radiance: divide by pi)."""
+        reflectance times irradiance_at (Blender radiance: divide by pi). target_error: as for
+        irradiance_at."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
         if (f < 0).any():
             raise InvalidScene("radiosity_at needs the face of every point (a face index >= 0)")
-        H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress)
+        H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error)
         side = (np.einsum("ij,ij->i", n, self.scene.face_normal[f]) < 0)
         side = side.astype(np.int64)
         B = self.scene.side_emission(f, side) + self.scene.side_reflectance(f, side) * H

@@ -32,7 +32,7 @@ from .errors import InvalidScene
 from .solvers import SolveInfo, _Monitor, _relative, _rate, _Stop  # noqa: F401  (shared solver monitor)
 
 #: A cluster may take a link when its bounding radius is at most THETA times its gap to the receiver.
-THETA = 0.3
+THETA = 0.15
 #: ... and its normals agree: |sum A n| / sum A of its patches at least this.
 COHERENCE = 0.9
 #: A cluster link opens when F * rho * spread of B over the cluster exceeds this share of B_i.
@@ -419,7 +419,8 @@ def balance_links(i, j, val, area, target, iterations=100, tol=1e-5):
     s = np.bincount(i, weights=val, minlength=P)
     for _ in range(iterations):
         want = np.where(fixed, target, np.minimum(s, 1.0))
-        if not len(s) or np.abs(s - want).max() < tol:
+        live = (s > 0) & (want > 0)             # empty rows cannot be scaled
+        if not live.any() or np.abs(s - want)[live].max() < tol:
             break
         d *= np.sqrt(np.where((s > 0) & (want > 0), want / np.maximum(s, 1e-30), 1.0))
         s = d * np.bincount(i, weights=val * d[j], minlength=P)
