@@ -27,6 +27,7 @@ def _csv(path, rows):
 
 
 def plot_hierarchy(rows, png, plt):
+    import matplotlib.ticker
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
     fig, axes = plt.subplots(len(scenes), 2, figsize=(10, 3.6 * len(scenes)), squeeze=False)
     for k, scene in enumerate(scenes):
@@ -40,6 +41,10 @@ def plot_hierarchy(rows, png, plt):
         axes[k, 0].set_xlabel("patches (elements of the solve)")
         axes[k, 1].set_xlabel("bake + gather at the points, seconds")
         for ax in axes[k]:
+            fmt = matplotlib.ticker.FormatStrFormatter("%g")
+            ax.xaxis.set_major_formatter(fmt)
+            ax.yaxis.set_major_formatter(fmt)
+            ax.yaxis.set_minor_formatter(fmt)
             ax.set_ylabel(f"{scene}: rms error at points (%)")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=8)
@@ -74,6 +79,7 @@ def main():
     ap.add_argument("--large", default=os.path.join(HERE, "results", "large.json"))
     args = ap.parse_args()
     import matplotlib
+    import matplotlib.ticker  # noqa: F401
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     if os.path.exists(args.hierarchy):
