@@ -29,7 +29,7 @@ rays_per_patch per patch, far fewer where distant clusters gather many hits.
 import numpy as np
 
 from .errors import InvalidScene
-from .solvers import SolveInfo, _Monitor, _relative, _rate, _Stop  # noqa: F401  (shared solver monitor)
+from .solvers import _Monitor, _relative, _Stop      # the solvers' residual monitor, shared
 
 #: A cluster may take a link when its bounding radius is at most THETA times its gap to the receiver.
 THETA = 0.15
