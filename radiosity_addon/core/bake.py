@@ -23,7 +23,7 @@ from .clusters import PatchSet, cluster, face_side_means, regions, single
 from .contacts import Contacts
 from .direct import hemisphere_probe, patch_direct
 from .elements import make_elements
-from .errors import InvalidScene, RadiosityWarning
+from .errors import InvalidScene, RadiosityWarning, SceneTooLarge
 from .formfactors import METHODS, NEEDS_RAYS, compute_transport
 from .formfactors.clustered import clustered_form_factors
 from .gather import Gather, NearRadiosity
@@ -39,7 +39,7 @@ from .sampling import stratified_points
 from .scene import Scene
 from .solvers import SOLVERS
 from .tracing import ElementRays
-from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_memory, symmetrize
+from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_memory, memory_cap, symmetrize
 
 FORM_FACTORS = ("auto",) + METHODS
 TRANSPORTS = ("auto", "dense", "hierarchical")
@@ -359,13 +359,8 @@ def _pairwise(method, scene, patches, rays, eps, seed, opts, prog):
 
 def _check_links(n_patches, opts):
     """Raise SceneTooLarge before tracing when even the hierarchy's links would not fit."""
-    from .errors import SceneTooLarge
-    from .transport import available_memory
     need = hierarchy.link_memory(n_patches, opts["rays_per_patch"])
-    cap = opts["max_memory"]
-    if cap is None:
-        avail = available_memory()
-        cap = None if avail is None else 0.8 * avail
+    cap = memory_cap(opts["max_memory"])
     if cap is not None and need > cap:
         raise SceneTooLarge(
             f"{n_patches} patches need about {need / 2**30:.1f} GiB for the hierarchical transport's links, but "

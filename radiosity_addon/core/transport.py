@@ -46,14 +46,21 @@ def estimate_memory(n_patches, solver="gauss_seidel"):
     return int(per * n_patches * n_patches + 200e6)
 
 
+def memory_cap(max_memory=None):
+    """Bytes a bake may allocate: max_memory, or by default 80% of the memory available now (None
+    when unknown)."""
+    if max_memory is not None:
+        return max_memory
+    avail = available_memory()
+    return None if avail is None else 0.8 * avail
+
+
 def check_memory(n_patches, solver, max_memory=None):
     """Raise SceneTooLarge before allocating when the dense matrix would not fit.
 
     max_memory: bytes allowed; default 80% of the memory available now."""
     need = estimate_memory(n_patches, solver)
-    if max_memory is None:
-        avail = available_memory()
-        max_memory = None if avail is None else 0.8 * avail
+    max_memory = memory_cap(max_memory)
     if max_memory is not None and need > max_memory:
         raise SceneTooLarge(
             f"{n_patches} patches need about {need / 2**30:.1f} GiB for the dense form-factor matrix "
@@ -70,9 +77,7 @@ ELEMENT_BYTES = 1200
 def check_elements(n_elements, max_memory=None):
     """Raise SceneTooLarge before cutting the faces into n_elements pieces that would not fit."""
     need = int(ELEMENT_BYTES * n_elements + 200e6)
-    if max_memory is None:
-        avail = available_memory()
-        max_memory = None if avail is None else 0.8 * avail
+    max_memory = memory_cap(max_memory)
     if max_memory is not None and need > max_memory:
         raise SceneTooLarge(
             f"cutting the faces into pieces of the patch size gives about {n_elements} elements, which need "

@@ -133,3 +133,12 @@ def uv_mesh(scene, faces, uvs):
     return dict(uv=np.concatenate(uvs).astype(float), corner_pos=scene.vertices[cv],
                 corner_normal=scene.face_normal[faces][cp], corner_poly=cp, triangles=tris,
                 poly_face=faces.astype(np.int64))
+
+
+def random_face_points(scene, n, rng):
+    """n points on random faces: (points (n,3), normals (n,3): the face normal, flipped at random on
+    two-sided faces, faces (n,))."""
+    f = rng.integers(0, scene.n_faces, n)
+    x = np.concatenate([points_on_face(scene, k, 1, rng) for k in f])
+    side = np.where(scene.two_sided[f] & (rng.random(len(f)) < 0.5), -1.0, 1.0)
+    return x, scene.face_normal[f] * side[:, None], f

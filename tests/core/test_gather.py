@@ -7,7 +7,7 @@ import pytest
 from radiosity_addon.core import InvalidScene, PointLight, Sky, SunLight, bake
 from radiosity_addon.core.closed_forms import point_to_parallel_rectangle
 
-from .builders import SceneBuilder, points_on_face
+from .builders import SceneBuilder, points_on_face, random_face_points
 
 
 def _floor_points(n, rng, lo=0.0, hi=4.0):
@@ -149,10 +149,7 @@ def test_furnace_at_every_point():
     inside &= result._context["hidden"]["contact"] == 0
     np.testing.assert_allclose(result.radiosity[~inside], 2.0, rtol=1e-3)
     np.testing.assert_allclose(result.radiosity[inside], 1.0)
-    rng = np.random.default_rng(4)
-    f = rng.integers(0, scene.n_faces, 3000)
-    x = np.concatenate([points_on_face(scene, k, 1, rng) for k in f])
-    n = scene.face_normal[f] * np.where(scene.two_sided[f] & (rng.random(len(f)) < 0.5), -1.0, 1.0)[:, None]
+    x, n, f = random_face_points(scene, 3000, np.random.default_rng(4))
     B, valid = result.radiosity_at(x, n, f, return_valid=True)
     assert valid.mean() > 0.9
     np.testing.assert_allclose(B[valid], 2.0, rtol=0.01)

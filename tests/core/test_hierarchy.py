@@ -3,11 +3,11 @@ the light changes, against the furnace, energy balance, closed-form exchange and
 import numpy as np
 import pytest
 
-from radiosity_addon.core import InvalidScene, PointLight, bake, clusters, hierarchy
+from radiosity_addon.core import InvalidScene, PointLight, SceneTooLarge, bake, clusters, hierarchy
 from radiosity_addon.core.closed_forms import parallel_rectangles, point_to_parallel_rectangle
 from radiosity_addon.core.scenes import cornell_box
 
-from .builders import SceneBuilder, points_on_face
+from .builders import SceneBuilder, random_face_points
 from .test_gather import _furnace_scene
 
 bake_module = __import__("radiosity_addon.core.bake", fromlist=["bake"])
@@ -33,10 +33,7 @@ def test_furnace_at_every_patch_and_point():
     inside = (hidden["valid"] == 0) & (hidden["contact"] == 0)      # wholly inside an object
     np.testing.assert_allclose(result.radiosity[~inside], 2.0, rtol=1e-3)
     np.testing.assert_allclose(result.radiosity[inside], 1.0)        # its emission only
-    rng = np.random.default_rng(4)
-    f = rng.integers(0, scene.n_faces, 2000)
-    x = np.concatenate([points_on_face(scene, k, 1, rng) for k in f])
-    n = scene.face_normal[f] * np.where(scene.two_sided[f] & (rng.random(len(f)) < 0.5), -1.0, 1.0)[:, None]
+    x, n, f = random_face_points(scene, 2000, np.random.default_rng(4))
     B, valid = result.radiosity_at(x, n, f, return_valid=True)
     assert valid.mean() > 0.9
     np.testing.assert_allclose(B[valid], 2.0, rtol=0.01)
@@ -180,6 +177,8 @@ def test_auto_transport_and_bad_input(monkeypatch):
         bake(scene, patch_size=0.5, transport="hierarchical", form_factors="raycast")
     with pytest.raises(InvalidScene, match="unknown transport"):
         bake(scene, patch_size=0.5, transport="sparse")
+    with pytest.raises(SceneTooLarge, match="hierarchical transport's links"):
+        bake(scene, patch_size=0.5, transport="hierarchical", max_memory=int(2.005e8))    # elements fit
 
 
 def test_patches_are_smaller_along_the_shadow_edge(monkeypatch):
