@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 
-from .clusters import PatchSet, cluster, face_side_means, regions, single
+from .clusters import PatchSet, cluster, face_side_means, single
 from .contacts import Contacts
 from .direct import hemisphere_probe, patch_direct
 from .elements import make_elements
@@ -28,8 +28,8 @@ from .formfactors import METHODS, NEEDS_RAYS, compute_transport
 from .formfactors.clustered import clustered_form_factors
 from .gather import Gather, NearRadiosity
 from . import hierarchy
-from .hierarchy import LinkTransport, PatchTree
-from .lighting import bright_emitters, bright_for_gather, exact_columns, exact_light_columns
+from .hierarchy import LinkTransport, link_transport
+from .lighting import bright_emitters, bright_for_gather, exact_light_columns
 from .lights import Sky
 from .patches import auto_patch_size, count_patches, subdivide
 from .progress import Progress
@@ -39,7 +39,8 @@ from .sampling import stratified_points
 from .scene import Scene
 from .solvers import SOLVERS
 from .tracing import ElementRays
-from .transport import CLOSED_LOSS, Transport, balance, check_elements, check_memory, memory_cap, symmetrize
+from .transport import (CLOSED_LOSS, Transport, balance, check_elements, check_memory, memory_cap, row_targets,
+                        symmetrize)
 
 FORM_FACTORS = ("auto",) + METHODS
 TRANSPORTS = ("auto", "dense", "hierarchical")
@@ -311,7 +312,7 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
         args = (emitters, smp["points"], smp["normals"], smp["valid"], rays, np.random.default_rng([seed, 3]))
         if hier:
             prog(0.82, "cluster tree and links")
-            transport = _links(scene, elements, layout, info, args)
+            transport = link_transport(scene, elements, layout, info, _visible_area(layout, info), args)
         else:
             exact_light_columns(F, _visible_area(layout, info), *args)
             transport = _finish_clustered(F, layout, info)
@@ -368,77 +369,6 @@ def _check_links(n_patches, opts):
     return need
 
 
-def _links(scene, elements, layout, info, exact_args):
-    """LinkTransport of the clustered rays' hits: exact links to small emitters replace the rays' hits
-    on them (their own rows stay ray-sampled); the other hits are made reciprocal and balanced as on
-    the dense path (hierarchy.symmetric_hits, balance_links); rows of patches none of whose rays
-    escaped are then scaled to sum exactly 1."""
-    area = _visible_area(layout, info)
-    P = len(layout)
-    r, c, v = info.pop("hits")
-    fixed = [np.zeros(0, dtype=np.int64)] * 2 + [np.zeros(0)]
-    em_cols = []
-    raw_rows = np.bincount(r, weights=v, minlength=P)
-    for cols, exact, _ in exact_columns(*exact_args):
-        em_cols.append(cols)
-        exact = exact * (info["valid"] > 0)[:, None]
-        # reciprocity: all the receivers together take A_j times the share of the emitter's own rays
-        # that reach something (1 in a closed room), as the dense path's balance makes them; the exact
-        # columns keep their shape (their quadrature at receivers beside the emitter loses ~0.5%).
-        # Only a small correction: an emitter whose light goes mostly into contacts or hidden patches
-        # keeps its columns
-        got = (area[:, None] * exact).sum(axis=0)
-        want = area[cols] * np.where(info["closed"][cols], 1.0, raw_rows[cols])
-        exact = exact * np.where(got > 0, np.clip(want / np.where(got > 0, got, 1.0), 0.95, 1.05), 1.0)[None]
-        ii, kk = np.nonzero((exact > 0) & (info["valid"][cols] > 0)[None])
-        fixed = [np.concatenate([fixed[0], ii]), np.concatenate([fixed[1], cols[kk]]),
-                 np.concatenate([fixed[2], exact[ii, kk]])]
-    # hits on patches with nothing open to the scene (their sample points all touch another face or
-    # lie inside an object) stand for light that reaches the faces around them: left out, and the
-    # closed rows renormalised below (on the dense path symmetrize() gives them a zero weight)
-    keep = info["valid"][c] > 0
-    if em_cols:                      # the exact columns replace the rays' hits on small emitters
-        em = np.zeros(P, dtype=bool)
-        em[np.concatenate(em_cols)] = True
-        keep &= ~em[c]
-    r, c, v = r[keep], c[keep], v[keep]
-    fixed_sum = np.bincount(fixed[0], weights=fixed[2], minlength=P)
-    # reciprocity and row balance as on the dense path, over the pairs rays found either way; the rows
-    # of small emitters keep their own rays (their columns are exact)
-    if em_cols:
-        own = em[r]
-        er, ec, ev = r[own], c[own], v[own]
-        r, c, v = r[~own], c[~own], v[~own]
-    r, c, v = hierarchy.symmetric_hits(r, c, v, area)
-    n = info["rays_per_patch"] * np.maximum(info["valid"], 1e-9)
-    rel_err = np.sqrt((1 - np.minimum(raw_rows, 1)) / (np.maximum(raw_rows, 1e-12) * n))
-    target = np.where(info["escaped"] == 0, 1.0, np.where(rel_err <= 0.01, raw_rows, np.nan)) - fixed_sum
-    if em_cols:
-        target[em] = np.nan
-    v = hierarchy.balance_links(r, c, v, area, np.maximum(target, 0.0))
-    if em_cols:
-        r, c, v = np.concatenate([r, er]), np.concatenate([c, ec]), np.concatenate([v, ev])
-    hit_sum = np.bincount(r, weights=v, minlength=P)
-    scale = np.ones(P)
-    # no ray escaped: the patch's rays that reached a back face started inside another object (a
-    # point beside an intersection); the row is closed, its hits stand for all of its light
-    closed = (info["escaped"] == 0) & (hit_sum > 0)
-    scale[closed] = np.maximum(1.0 - fixed_sum[closed], 0.0) / hit_sum[closed]
-    v = v * scale[r]
-    # exact columns alone: no row above 1, and a closed row that only they fill sums to 1
-    only = (info["escaped"] == 0) & (hit_sum == 0) & (fixed_sum > 0)
-    norm = np.where(only, fixed_sum, np.maximum(fixed_sum, 1.0))
-    fixed[2] = fixed[2] / np.where(norm > 0, norm, 1.0)[fixed[0]]
-    tree = PatchTree(layout, regions(scene)[layout.face], *layout.bounds(elements), area=area)
-    stats = {"rays_per_patch": info["rays_per_patch"], "closed_patches": int(info["closed"].sum()),
-             "valid_share_min": float(info["valid"].min()) if P else 1.0,
-             "lost_max": float(info["lost"].max()) if P else 0.0}
-    out = LinkTransport(tree, r, c, v, area, layout.normal, stats, fixed=tuple(fixed))
-    rows = out.row_sums()
-    out.stats.update(row_sum_max=float(rows.max()) if P else 0.0, row_sum_min=float(rows.min()) if P else 0.0)
-    return out
-
-
 def _visible_area(layout, info):
     return np.maximum(layout.area * info["valid"], 1e-9 * layout.area)
 
@@ -447,9 +377,7 @@ def _finish_clustered(F, layout, info):
     """Reciprocity and row balance of the clustered rays' F (see transport.symmetrize / balance)."""
     area = _visible_area(layout, info)
     n = info["rays_per_patch"] * np.maximum(info["valid"], 1e-9)
-    hits = F.sum(axis=1, dtype=np.float64)
-    rel_err = np.sqrt((1 - np.minimum(hits, 1)) / (np.maximum(hits, 1e-12) * n))
-    target = np.where(info["closed"], 1.0, np.where(rel_err <= 0.01, hits, np.nan))
+    target = row_targets(F.sum(axis=1, dtype=np.float64), n, info["closed"])
     symmetrize(F, area)
     raw = F.sum(axis=1, dtype=np.float64)
     change, iters = balance(F, area, target)

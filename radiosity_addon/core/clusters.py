@@ -206,7 +206,9 @@ def _mixed_cells(key):
     sig = key[:, 8]
     n = cell.max() + 1 if len(cell) else 0
     out = np.zeros(len(sig), dtype=bool)
-    for part, jump in ((sig // 16, 2), ((sig // 4) % 4, 1), (sig % 4, 1)):    # see refine.light_signature
+    from .refine import signature_parts            # refine builds on this module: imported here
+    direct, close, sky = signature_parts(sig)
+    for part, jump in ((direct, 2), (close, 1), (sky, 1)):
         lo = np.full(n, np.iinfo(np.int64).max)
         hi = np.full(n, np.iinfo(np.int64).min)
         np.minimum.at(lo, cell, part)

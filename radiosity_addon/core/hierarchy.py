@@ -28,8 +28,11 @@ rays_per_patch per patch, far fewer where distant clusters gather many hits.
 """
 import numpy as np
 
+from .clusters import regions
 from .errors import InvalidScene
+from .lighting import exact_columns
 from .solvers import _Monitor, _relative, _Stop      # the solvers' residual monitor, shared
+from .transport import row_targets
 
 #: A cluster may take a link when its bounding radius is at most THETA times its gap to the receiver.
 THETA = 0.15
@@ -124,10 +127,15 @@ class PatchTree:
         self.normal = wn / np.maximum(self.area, 1e-300)[:, None]
         self.coherence = np.linalg.norm(self.normal, axis=1)
         self.radius = 0.5 * np.linalg.norm(nhi - nlo, axis=1)
-        self.region = np.zeros(N, dtype=np.int64)
-        self.region[:P] = region
-        for L in range(D):
-            self.region[anc[L]] = region
+        self.region = self.node_labels(region)
+
+    def node_labels(self, labels):
+        """(P+N,) a per-patch label (P,) given to every node; a cluster's patches share one (regions)."""
+        out = np.zeros(self.n_nodes, dtype=np.asarray(labels).dtype)
+        out[:self.n_patches] = labels
+        for L in range(self.anc.shape[0]):
+            out[self.anc[L]] = labels
+        return out
 
     @property
     def depth_count(self):
@@ -313,23 +321,24 @@ class LinkTransport:
 
     def region_sums(self, region):
         """(hits, same) (P,): row sums, and the part reaching the row's own region (region: (P,))."""
-        reg = np.zeros(self.tree.n_nodes, dtype=np.int64)
-        reg[:len(self)] = region
-        P = self.tree.n_patches
-        inner = self.tree.anc >= P
-        for L in range(self.tree.depth_count):
-            reg[self.tree.anc[L][inner[L]]] = np.asarray(region)[inner[L]]
-        same = reg[self.col] == np.asarray(region)[self.row]
+        region = np.asarray(region)
+        same = self.tree.node_labels(region)[self.col] == region[self.row]
         return self.row_sums(), np.bincount(self.row, weights=self.val * same, minlength=len(self))
 
     def reciprocity_error(self):
-        """max over leaf pairs of |A_i F_ij - A_j F_ji| / max(A_i F_ij) (cluster links excluded)."""
+        """max over patch pairs of |A_i F_ij - A_j F_ji| / max(A_i F_ij), on the patch-to-patch
+        values the links are made of (before they are grouped into clusters)."""
         P = len(self)
-        leaf = self.col < P
-        r, c, v = self.row[leaf], self.col[leaf], self.val[leaf]
-        G = dict(zip((r * P + c).tolist(), (self.area[r] * v).tolist()))
-        worst = max((abs(g - G.get((k % P) * P + k // P, 0.0)) for k, g in G.items()), default=0.0)
-        return worst / max(max(G.values(), default=1.0), 1e-30)
+        r, c = self.hit_row.astype(np.int64), self.hit_col.astype(np.int64)
+        G = self.area[r] * self.hit_val
+        if not len(G):
+            return 0.0
+        key, back = r * P + c, c * P + r                    # unique per (row, column)
+        order = np.argsort(key)
+        pos = np.clip(np.searchsorted(key[order], back), 0, len(key) - 1)
+        found = key[order][pos] == back
+        G_back = np.where(found, G[order][pos], 0.0)
+        return float(np.abs(G - G_back).max() / max(G.max(), 1e-30))
 
     @property
     def nbytes(self):
@@ -433,6 +442,76 @@ def _merge(r, c, v, n_nodes):
     uk, inv = np.unique(key, return_inverse=True)
     inv = inv.ravel()
     return uk // n_nodes, uk % n_nodes, np.bincount(inv, weights=v, minlength=len(uk)), inv
+
+
+def link_transport(scene, elements, layout, info, area, exact_args):
+    """LinkTransport of the clustered rays' hits: exact links to small emitters replace the rays' hits
+    on them (their own rows stay ray-sampled); the other hits are made reciprocal and balanced as on
+    the dense path (hierarchy.symmetric_hits, balance_links); rows of patches none of whose rays
+    escaped are then scaled to sum exactly 1. info: clustered_form_factors(sparse=True)'s; area: (P,)
+    visible patch areas; exact_args: lighting.exact_columns' arguments."""
+    P = len(layout)
+    r, c, v = info.pop("hits")
+    fixed = [np.zeros(0, dtype=np.int64)] * 2 + [np.zeros(0)]
+    em_cols = []
+    raw_rows = np.bincount(r, weights=v, minlength=P)
+    for cols, exact, _ in exact_columns(*exact_args):
+        em_cols.append(cols)
+        exact = exact * (info["valid"] > 0)[:, None]
+        # reciprocity: all the receivers together take A_j times the share of the emitter's own rays
+        # that reach something (1 in a closed room), as the dense path's balance makes them; the exact
+        # columns keep their shape (their quadrature at receivers beside the emitter loses ~0.5%).
+        # Only a small correction: an emitter whose light goes mostly into contacts or hidden patches
+        # keeps its columns
+        got = (area[:, None] * exact).sum(axis=0)
+        want = area[cols] * np.where(info["closed"][cols], 1.0, raw_rows[cols])
+        exact = exact * np.where(got > 0, np.clip(want / np.where(got > 0, got, 1.0), 0.95, 1.05), 1.0)[None]
+        ii, kk = np.nonzero((exact > 0) & (info["valid"][cols] > 0)[None])
+        fixed = [np.concatenate([fixed[0], ii]), np.concatenate([fixed[1], cols[kk]]),
+                 np.concatenate([fixed[2], exact[ii, kk]])]
+    # hits on patches with nothing open to the scene (their sample points all touch another face or
+    # lie inside an object) stand for light that reaches the faces around them: left out, and the
+    # closed rows renormalised below (on the dense path symmetrize() gives them a zero weight)
+    keep = info["valid"][c] > 0
+    if em_cols:                      # the exact columns replace the rays' hits on small emitters
+        em = np.zeros(P, dtype=bool)
+        em[np.concatenate(em_cols)] = True
+        keep &= ~em[c]
+    r, c, v = r[keep], c[keep], v[keep]
+    fixed_sum = np.bincount(fixed[0], weights=fixed[2], minlength=P)
+    # reciprocity and row balance as on the dense path, over the pairs rays found either way; the rows
+    # of small emitters keep their own rays (their columns are exact)
+    if em_cols:
+        own = em[r]
+        er, ec, ev = r[own], c[own], v[own]
+        r, c, v = r[~own], c[~own], v[~own]
+    r, c, v = symmetric_hits(r, c, v, area)
+    n = info["rays_per_patch"] * np.maximum(info["valid"], 1e-9)
+    target = row_targets(raw_rows, n, info["escaped"] == 0) - fixed_sum
+    if em_cols:
+        target[em] = np.nan
+    v = balance_links(r, c, v, area, np.maximum(target, 0.0))
+    if em_cols:
+        r, c, v = np.concatenate([r, er]), np.concatenate([c, ec]), np.concatenate([v, ev])
+    hit_sum = np.bincount(r, weights=v, minlength=P)
+    scale = np.ones(P)
+    # no ray escaped: the patch's rays that reached a back face started inside another object (a
+    # point beside an intersection); the row is closed, its hits stand for all of its light
+    closed = (info["escaped"] == 0) & (hit_sum > 0)
+    scale[closed] = np.maximum(1.0 - fixed_sum[closed], 0.0) / hit_sum[closed]
+    v = v * scale[r]
+    # exact columns alone: no row above 1, and a closed row that only they fill sums to 1
+    only = (info["escaped"] == 0) & (hit_sum == 0) & (fixed_sum > 0)
+    norm = np.where(only, fixed_sum, np.maximum(fixed_sum, 1.0))
+    fixed[2] = fixed[2] / np.where(norm > 0, norm, 1.0)[fixed[0]]
+    tree = PatchTree(layout, regions(scene)[layout.face], *layout.bounds(elements), area=area)
+    stats = {"rays_per_patch": info["rays_per_patch"], "closed_patches": int(info["closed"].sum()),
+             "valid_share_min": float(info["valid"].min()) if P else 1.0,
+             "lost_max": float(info["lost"].max()) if P else 0.0}
+    out = LinkTransport(tree, r, c, v, area, layout.normal, stats, fixed=tuple(fixed))
+    rows = out.row_sums()
+    out.stats.update(row_sum_max=float(rows.max()) if P else 0.0, row_sum_min=float(rows.min()) if P else 0.0)
+    return out
 
 
 def link_memory(n_patches, rays_per_patch):

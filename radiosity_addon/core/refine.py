@@ -58,3 +58,8 @@ def light_signature(scene, elements, rays, size, seed=0):
     out = np.full((len(elements), 2), -1, dtype=np.int64)
     out[e, s] = (direct_bin * 4 + close_bin) * 4 + escape_bin
     return out
+
+
+def signature_parts(signature):
+    """(direct bin, enclosure bin, sky bin) of signatures made by light_signature."""
+    return signature // 16, (signature // 4) % 4, signature % 4

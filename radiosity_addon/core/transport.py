@@ -168,6 +168,14 @@ def symmetrize(F, area, block=1024):
     return F
 
 
+def row_targets(hits, n_rays, closed):
+    """(P,) row sums balance() should hold ray-sampled rows to: 1 for closed patches, the row's own
+    hit fraction where it is precise (relative standard error sqrt((1-h)/(h N)) <= 1% for N rays),
+    NaN (free, only capped at 1) elsewhere."""
+    rel_err = np.sqrt((1 - np.minimum(hits, 1)) / (np.maximum(hits, 1e-12) * n_rays))
+    return np.where(closed, 1.0, np.where(rel_err <= 0.01, hits, np.nan))
+
+
 def balance(F, area, target, iterations=200, tol=1e-6):
     """Symmetric scaling F_ij <- d_i F_ij d_j (so A_i F_ij stays symmetric: reciprocity is kept)
     until rows with a finite `target` sum to it and no row sums above 1.

@@ -87,6 +87,7 @@ def test_parallel_plates_exchange_the_closed_form_through_cluster_links_both_way
     assert g12 == pytest.approx(exact, rel=0.03)
     assert g21 == pytest.approx(exact, rel=0.03)
     assert g12 == pytest.approx(g21, rel=0.03)
+    assert T.reciprocity_error() < 1e-5                # open scene: no row rescaled after the balance
     # a good part of the exchange goes through links to clusters of the other plate
     m = np.isin(T.row, lower) & (T.tree.region[T.col] == r_up) & (T.col >= T.tree.n_patches)
     assert (T.area[T.row[m]] * T.val[m]).sum() > 0.2 * g12

@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 
 from ..errors import InvalidScene, RadiosityWarning
-from ..transport import Transport, balance, symmetrize
+from ..transport import Transport, balance, row_targets, symmetrize
 from .analytic import make_visibility, pair_form_factors
 from .hemicube import hemicube_form_factors
 from .montecarlo import montecarlo_form_factors
@@ -47,8 +47,7 @@ def compute_transport(method, patches, scale, eps, progress, tracer=None, tri_ow
         # A row's hit fraction h is its own best estimate of its sum, which symmetrize() perturbs;
         # hold a row to it where it is precise (relative standard error sqrt((1-h)/(h N)) <= 1%).
         hits = F.sum(axis=1, dtype=np.float64)
-        rel_err = np.sqrt((1 - np.minimum(hits, 1)) / (np.maximum(hits, 1e-12) * s["rays_per_patch"]))
-        target = np.where(closed, 1.0, np.where(rel_err <= 0.01, hits, np.nan))
+        target = row_targets(hits, s["rays_per_patch"], closed)
         symmetrize(F, patches.area)
     stats.update(s)
     raw = F.sum(axis=1, dtype=np.float64)
