@@ -159,10 +159,10 @@ class Gather:
         if not free.size:
             return H, valid, error, cast
         xf, nf = x[free], n[free]
-        o = xf + self.rays.eps * lift[free]
+        o, off = self.rays.lift(xf, lift[free])                            # wedges lift less
         d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
         K = d.shape[1]
-        he, hs, tt, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3))
+        he, hs, tt, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3), np.repeat(off, K))
         cast += he.size
         q = np.repeat(np.arange(free.size), K)
         e = np.maximum(he, 0)

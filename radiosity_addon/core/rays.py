@@ -3,7 +3,8 @@ fallback inside Blender, one ray per Python call, much slower).
 
 Both answer the same two queries on a fixed set of triangles:
 - occluded(origins, directions, tfar) -> bool (N,): something is hit at 0 < t < tfar.
-- intersect(origins, directions) -> (triangle index or -1, t) of the nearest hit.
+- intersect(origins, directions, tfar=None) -> (triangle index or -1, t) of the nearest hit (within
+  tfar when given).
 Directions must be unit vectors; t is in metres. Both faces of a triangle are hit (no culling).
 Callers offset ray origins themselves (see Scene.ray_epsilon).
 """
@@ -52,7 +53,7 @@ class EmbreeTracer:
         self.rays_cast += n
         return out
 
-    def intersect(self, origins, directions):
+    def intersect(self, origins, directions, tfar=None):
         n = len(origins)
         prim = np.empty(n, dtype=np.int64)
         dist = np.empty(n, dtype=np.float64)
@@ -60,7 +61,10 @@ class EmbreeTracer:
             e = min(n, s + BATCH)
             o = np.ascontiguousarray(origins[s:e], dtype=np.float32)
             d = np.ascontiguousarray(directions[s:e], dtype=np.float32)
-            res = self._scene.run(o, d, output=1)
+            if tfar is None:
+                res = self._scene.run(o, d, output=1)
+            else:
+                res = self._scene.run(o, d, dists=np.ascontiguousarray(tfar[s:e], dtype=np.float32), output=1)
             prim[s:e] = res["primID"]
             dist[s:e] = res["tfar"]
         dist[prim < 0] = np.inf
@@ -90,12 +94,13 @@ class BVHTracer:
         self.rays_cast += len(origins)
         return out
 
-    def intersect(self, origins, directions):
+    def intersect(self, origins, directions, tfar=None):
         cast, V = self._tree.ray_cast, self._vec
         prim = np.full(len(origins), -1, dtype=np.int64)
         dist = np.full(len(origins), np.inf)
-        for k, (o, d) in enumerate(zip(origins.tolist(), directions.tolist())):
-            hit = cast(V(o), V(d))
+        far = np.full(len(origins), np.inf) if tfar is None else np.asarray(tfar, dtype=np.float64)
+        for k, (o, d, t) in enumerate(zip(origins.tolist(), directions.tolist(), far.tolist())):
+            hit = cast(V(o), V(d)) if t == np.inf else cast(V(o), V(d), t)
             if hit[2] is not None:
                 prim[k], dist[k] = hit[2], hit[3]
         self.rays_cast += len(origins)

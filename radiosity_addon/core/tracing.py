@@ -8,6 +8,11 @@ Every query starts its rays eps (Scene.ray_epsilon) along their direction: a sur
 through the origin itself (a wall's foot lies on the floor, a floor vertex on a box's side) is not
 hit at distance 0 by rays leaving it, as it would be with Embree's ray start at 0.
 
+Origins are lifted off their surface by eps along its normal (lift()), or less where another surface
+lies closer than that: in the wedge where a torus or a sphere rests on the floor, a point 0.1 mm
+above the floor lifted by a full eps would start its rays under the floor, and they would escape
+through it (a closed room read 1-3% dark along such contacts).
+
 A one-sided face may be modelled back to back with a copy of itself (same corners, reversed): a
 sheet with two sides. The two copies are hit at the same distance, so a ray would reach either at
 random, often the back of the wrong one; a ray that reaches the back of such a face is given to the
@@ -21,6 +26,16 @@ from .rays import make_tracer
 
 def dot(a, b):
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+#: a wedge point's lift, as a share of the distance to the surface over it (see lift())
+WEDGE_SHARE = 0.8
+#: the lift is probed from this share of eps above the point (clear of the point's own face); no
+#: lift is shorter
+PROBE_START = 0.05
+#: a surface over the point counts as a wedge when its normal is at least this close to the point's
+#: (a surface along the normal, a wall beside a floor point at its foot, is a crease: eps stays)
+WEDGE_COS = 0.2
 
 
 class ElementRays:
@@ -40,11 +55,36 @@ class ElementRays:
     def rays_cast(self):
         return self.tracer.rays_cast
 
-    def first_hit(self, origins, directions):
+    def lift(self, points, normals):
+        """Ray origins for surface points (N,3) with unit normals (N,3): (origins (N,3), offset (N,)).
+        A point is lifted by eps along its normal and its rays start a further eps along their
+        direction (first_hit's `offset`), so its rays start at most 2 eps from it. Where another surface
+        lies within that along the normal (a wedge: a point under a resting torus, or on its underside
+        just above the floor), both distances shrink to WEDGE_SHARE c a / (1 + a), c the distance to
+        that surface and a the cosine between the normals: every ray then starts in front of that
+        surface's plane, whatever its direction. Points closer than PROBE_START eps keep eps (they
+        touch; contacts and the gather's touching sides handle them)."""
+        x = np.asarray(points, dtype=np.float64)
+        n = np.asarray(normals, dtype=np.float64)
+        offset = np.full(len(x), float(self.eps))
+        if not len(x):
+            return x.copy(), offset
+        start = PROBE_START * self.eps
+        prim, t = self.tracer.intersect(x + start * n, n, np.full(len(x), 2.0 * self.eps - start))
+        a = np.abs(dot(n, self.normal[self.owner[np.maximum(prim, 0)]]))
+        near = np.flatnonzero((prim >= 0) & (a >= WEDGE_COS))
+        if near.size:
+            c, a = start + t[near], a[near]
+            offset[near] = np.clip(WEDGE_SHARE * c * a / (1.0 + a), start, self.eps)
+        return x + offset[:, None] * n, offset
+
+    def first_hit(self, origins, directions, offset=None):
         """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
-        lost: the ray reached the back of a one-sided face."""
-        prim, t = self.tracer.intersect(origins + self.eps * directions, directions)
-        t = t + self.eps
+        lost: the ray reached the back of a one-sided face. offset: (N,) start offset along each
+        direction (default eps; lift()'s for lifted origins)."""
+        off = self.eps if offset is None else np.asarray(offset, dtype=np.float64)[:, None]
+        prim, t = self.tracer.intersect(origins + off * directions, directions)
+        t = t + (self.eps if offset is None else off[:, 0])
         hit = prim >= 0
         e = np.where(hit, self.owner[np.maximum(prim, 0)], -1)
         side = (dot(directions, self.normal[np.maximum(e, 0)]) > 0).astype(np.int64)

@@ -228,3 +228,54 @@ def test_same_seed_same_values_and_bad_input_is_refused():
         result.irradiance_at(x, n, faces=np.full(len(x), 99))
     with pytest.raises(InvalidScene, match="face of every point"):
         result.radiosity_at(x, n, faces=None)
+
+
+def _lying_cylinder(b, centre_yz, radius, x0, x1, sides, rho=0.5, emission=1.0):
+    """A closed polygonal cylinder along x resting on one of its vertex lines (its lowest vertices at
+    z = centre_z - radius): the faces either side rise from the floor at 180 / sides degrees."""
+    cy, cz = centre_yz
+    a = -np.pi / 2 + 2 * np.pi * np.arange(sides) / sides
+    ring = np.stack([cy + radius * np.cos(a), cz + radius * np.sin(a)], axis=1)
+    for k in range(sides):
+        (y0, z0), (y1, z1) = ring[k], ring[(k + 1) % sides]
+        b.face([(x0, y0, z0), (x0, y1, z1), (x1, y1, z1), (x1, y0, z0)], rho, emission)
+    b.face([(x1, y, z) for y, z in ring], rho, emission)
+    b.face([(x0, y, z) for y, z in ring[::-1]], rho, emission)
+
+
+def test_furnace_along_a_wedge_contact():
+    """A 24-sided cylinder lying on the floor of a furnace room (every face emits 1 and reflects 0.5):
+    its lowest faces rise from the floor at 7.5 degrees, so for about 1 mm either side of the contact
+    line the floor and the cylinder are closer than the rays' lift. Lifted the full eps, those points
+    started their rays under the floor (or inside the cylinder) and lost them: the cylinder's bottom
+    patches read 2-4% low, and points beside the contact after them. Every patch and every point
+    read B = 2."""
+    b = SceneBuilder()
+    b.grid(0, 2, 0, 2, 0.0, 8, rho=0.5, emission=1.0)
+    b.box((0, 0, 0), (2, 2, 2), rho=0.5, emission=1.0, outward=False, skip=("bottom",))
+    _lying_cylinder(b, (1.0, 0.25), 0.25, 0.3, 1.7, 24)
+    scene = b.scene()
+    result = bake(scene, patch_size=0.2, solver="conjugate_gradient", tolerance=1e-7)
+    open_ = result.patch_visible_area > 0
+    np.testing.assert_allclose(result.radiosity[open_], 2.0, rtol=2e-3)
+    rng = np.random.default_rng(7)
+    k = 400
+    s = rng.uniform(-0.004, 0.004, k)                 # across the contact line, within 4 mm
+    x = np.stack([rng.uniform(0.4, 1.6, k), 1.0 + s, np.zeros(k)], axis=1)
+    n = np.tile(UP, (k, 1))
+    B = result.radiosity_at(x, n, faces=(np.clip((x[:, 1] // 0.25).astype(int), 0, 7) * 8
+                                         + np.clip((x[:, 0] // 0.25).astype(int), 0, 7)))
+    np.testing.assert_allclose(B, 2.0, rtol=0.01)
+    assert np.abs(B / 2 - 1).mean() < 3e-3
+    # the cylinder's two lowest faces (sides 0 and 23), within 4 mm of the contact line
+    for f in (69, 69 + 23):
+        c = scene.vertices[scene.faces[f]]
+        low = np.argsort(c[:, 2])
+        foot, top = c[low[:2]], c[low[2:]]                 # the two corners on the floor, the others
+        foot, top = foot[np.argsort(foot[:, 0])], top[np.argsort(top[:, 0])]
+        t = rng.uniform(0.0, 0.004 / np.linalg.norm(top[0] - foot[0]), k)[:, None]
+        u = rng.uniform(0.1, 0.9, k)[:, None]
+        x = (1 - t) * ((1 - u) * foot[0] + u * foot[1]) + t * ((1 - u) * top[0] + u * top[1])
+        n = np.tile(scene.face_normal[f], (k, 1))
+        B = result.radiosity_at(x, n, faces=np.full(k, f))
+        np.testing.assert_allclose(B, 2.0, rtol=0.01)

@@ -43,12 +43,12 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
     hits = {}
     pts = np.zeros((P, M, 3))
     nrm = np.zeros((P, M, 3))
+    org = np.zeros((P, M, 3))
     valid = np.zeros((P, M), dtype=bool)
     contact = np.zeros((P, M), dtype=bool)
     escaped = np.zeros(P)
     lost = np.zeros(P)
     pocket = np.zeros((P, 3))
-    eps = rays.eps
     normals = side_normals(elements)
     block = max(1, BLOCK_RAYS // (M * K))
     blocks = [(b, i0, min(P, i0 + block)) for b, i0 in enumerate(range(0, P, block))]
@@ -69,10 +69,10 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
             h = pocket_irradiance(scene, fe[t], fs[t], pf[t], ps[t])
             pocket[i0:i1] = np.stack([np.bincount(rows, weights=h[:, c], minlength=i1 - i0) for c in range(3)], 1) \
                 / np.maximum(touching.sum(axis=1), 1)[:, None]
-        o = x + eps * n
+        o, off = rays.lift(flat(x), flat(n))                                  # (b*M,3): wedges lift less
         d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
-        oo = np.repeat(flat(o), K, axis=0)
-        he, hs, _, hl = rays.first_hit(oo, d.reshape(-1, 3))
+        oo = np.repeat(o, K, axis=0)
+        he, hs, _, hl = rays.first_hit(oo, d.reshape(-1, 3), np.repeat(off, K))
         target = np.where((he >= 0) & ~hl, patches.side_patch[np.maximum(he, 0), hs], -1)
         target = target.reshape(i1 - i0, M, K)
         hl = hl.reshape(i1 - i0, M, K)
@@ -92,6 +92,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         escaped[i0:i1] = (ok[..., None] & miss).sum(axis=(1, 2)) / safe
         lost[i0:i1] = (ok[..., None] & hl).sum(axis=(1, 2)) / safe
         pts[i0:i1], nrm[i0:i1], valid[i0:i1], contact[i0:i1] = x, n, ok, touching
+        org[i0:i1] = o.reshape(x.shape)
         return i1 - i0
 
     workers = workers or min(2, os.cpu_count() or 1)
@@ -105,7 +106,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
     info = {"valid": share, "escaped": escaped, "lost": lost, "closed": closed, "rays_per_patch": M * K,
             "contact": contact.mean(axis=1), "pocket": pocket,
             "origins_per_patch": M,
-            "samples": {"points": pts, "normals": nrm, "origins": pts + eps * nrm, "valid": valid,
+            "samples": {"points": pts, "normals": nrm, "origins": org, "valid": valid,
                         "contact": contact}}
     if sparse:
         parts = [hits[b] for b in sorted(hits)]
