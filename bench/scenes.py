@@ -464,7 +464,9 @@ def furnished(glow=True, rug_step=0.014, head_levels=2, room_step=0.1, apply_mod
     level 2, self-intersecting) and four smooth tori.
     glow=True: every surface emits white radiance 0.1 (both faces) and reflects 0.5, black world: the
     exact exitant radiance is 0.2 at every corner (a furnace). glow=False: coloured diffuse materials
-    lit by two point lamps (radius 0.1 m) and a ceiling area light, black world."""
+    lit by two point lamps (radius 0.1 m) and a ceiling area light, black world. The spheres' faces are
+    put in canonical order (Blender's UV sphere orders them differently from run to run), so the
+    scene, and the bake, is the same in every run."""
     _start()
     if glow:
         mats = {k: glowing_diffuse_material("glow", 0.5, 0.1) for k in ("room", "rug", "wood", "a", "b", "c")}
@@ -489,8 +491,9 @@ def furnished(glow=True, rug_step=0.014, head_levels=2, room_step=0.1, apply_mod
                ((1.0, 2.8, 0.91), 0.15), ((1.4, 2.9, 0.86), 0.1), ((6.6, 3.0, 0.91), 0.15), ((7.0, 0.6, 0.4), 0.4),
                ((0.6, 5.4, 0.35), 0.35), ((4.0, 1.0, 2.2), 0.3)]
     for k, (c, r) in enumerate(spheres):
-        objs.append(_primitive(bpy.ops.mesh.primitive_uv_sphere_add, f"sphere{k + 1}", mats["ab"[k % 2]], smooth=True,
-                               segments=48, ring_count=24, radius=r, location=c))
+        objs.append(canonical_order(_primitive(bpy.ops.mesh.primitive_uv_sphere_add, f"sphere{k + 1}",
+                                               mats["ab"[k % 2]], smooth=True, segments=48, ring_count=24,
+                                               radius=r, location=c)))
     for k, (loc, rot) in enumerate((((2.0, 1.0, 1.2), (0.0, 0.0, 0.4)), ((5.5, 5.0, 1.5), (0.5, 0.2, 2.6)),
                                     ((3.5, 4.8, 0.5), (0.3, 0.0, 1.0)), ((6.0, 1.2, 2.0), (-0.4, 0.3, 0.2)))):
         objs.append(_primitive(bpy.ops.mesh.primitive_monkey_add, f"head{k + 1}", mats["c"], smooth=True,
