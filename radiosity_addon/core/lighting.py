@@ -416,7 +416,10 @@ def exact_columns(emitters, points, normals, valid, rays, rng, samples=16, point
     count = np.maximum(np.bincount(row, minlength=P), 1)
     for em in emitters:
         cols = np.unique(em.patch)
-        Fk = em.form_factors(x, n)                                          # (N,k)
+        # (N,k), in chunks: the kernel's temporaries are (N,k,corners,3)
+        step_k = max(1, (1 << 20) // max(1, len(em.polygons) * em.polygons.shape[1]))
+        Fk = np.concatenate([em.form_factors(x[a:a + step_k], n[a:a + step_k]) for a in range(0, len(x), step_k)]) \
+            if len(x) else em.form_factors(x, n)
         frac = np.zeros(len(x))
         live = np.flatnonzero(Fk.sum(axis=1) > 0)
         cast = 0
