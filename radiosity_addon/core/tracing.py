@@ -78,6 +78,26 @@ class ElementRays:
             offset[near] = np.clip(WEDGE_SHARE * c * a / (1.0 + a), start, self.eps)
         return x + offset[:, None] * n, offset
 
+    def crossed(self, points, normals, starts):
+        """For surface points (N,3) (normals (N,3)) and where their rays start (N,3): (element or -1,
+        side) of the first surface the path between them crosses. A point within 2 eps of another
+        surface at an angle (a wall point at the floor) starts its rays towards that surface behind
+        it; such a ray in fact reaches that surface at once, on the side facing the point."""
+        x0 = points + PROBE_START * self.eps * normals
+        d = starts - x0
+        dist = np.sqrt(dot(d, d))
+        e = np.full(len(points), -1, dtype=np.int64)
+        side = np.zeros(len(points), dtype=np.int64)
+        ok = np.flatnonzero(dist > 0)
+        if ok.size:
+            u = d[ok] / dist[ok, None]
+            prim, _ = self.tracer.intersect(x0[ok], u, dist[ok])
+            hit = prim >= 0
+            k = ok[hit]
+            e[k] = self.owner[prim[hit]]
+            side[k] = (dot(u[hit], self.normal[e[k]]) > 0).astype(np.int64)
+        return e, side
+
     def first_hit(self, origins, directions, offset=None):
         """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
         lost: the ray reached the back of a one-sided face. offset: (N,) start offset along each

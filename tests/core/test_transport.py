@@ -68,3 +68,16 @@ def test_energy_balance_in_an_open_scene():
     # and the escaping fraction equals what the row-sum deficits say
     deficit = ((1 - result.transport.row_sums())[:, None] * B * A[:, None]).sum(axis=0)
     np.testing.assert_allclose(deficit, escaped, rtol=1e-4)
+
+
+def test_no_ray_escapes_a_closed_room_from_its_creases():
+    """Sample points within two ray epsilons of a crease (the floor at the foot of a wall, a wall at
+    the ceiling) start some rays behind the other surface; those rays escaped the closed room, the
+    patch's row counted as open (not normalised) and it read up to 1% dark. Now no patch of a closed
+    room has an escaping ray, and the furnace holds at every patch."""
+    E, rho = 2.0, 0.5
+    scene, _ = closed_box(reflectance=rho, emission=E, occluders=OCCLUDERS)
+    result = bake(scene, patch_size=0.1, solver="conjugate_gradient", tolerance=1e-7)
+    assert result.stats["n_patches"] > 500
+    assert (result._context["escaped"] == 0).all()
+    np.testing.assert_allclose(result.radiosity, E / (1 - rho), rtol=2e-4)

@@ -72,7 +72,19 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         o, off = rays.lift(flat(x), flat(n))                                  # (b*M,3): wedges lift less
         d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
         oo = np.repeat(o, K, axis=0)
-        he, hs, _, hl = rays.first_hit(oo, d.reshape(-1, 3), np.repeat(off, K))
+        dd, offs = d.reshape(-1, 3), np.repeat(off, K)
+        he, hs, _, hl = rays.first_hit(oo, dd, offs)
+        # a ray that escapes or is lost from a point within 2 eps of another surface at an angle (a
+        # wall's foot on the floor) may have started behind that surface: it reaches that surface
+        # at once (it escaped a closed room: the patch's row counted as open and read dark)
+        k = np.flatnonzero((he < 0) | hl)
+        if k.size:
+            q = k // K
+            ce, cs = rays.crossed(flat(x)[q], flat(n)[q], oo[k] + offs[k, None] * dd[k])
+            c = ce >= 0
+            k, ce, cs = k[c], ce[c], cs[c]
+            he[k], hs[k] = ce, cs
+            hl[k] = (cs == 1) & ~rays.two_sided[ce]
         target = np.where((he >= 0) & ~hl, patches.side_patch[np.maximum(he, 0), hs], -1)
         target = target.reshape(i1 - i0, M, K)
         hl = hl.reshape(i1 - i0, M, K)
