@@ -22,7 +22,7 @@ import numpy as np
 from .clusters import PatchSet, cluster, face_side_means, single
 from .contacts import Contacts
 from .direct import hemisphere_probe, patch_direct
-from .elements import cut_faces, make_elements
+from .elements import make_elements
 from .errors import InvalidScene, RadiosityWarning, SceneTooLarge
 from .formfactors import METHODS, NEEDS_RAYS, compute_transport
 from .formfactors.clustered import clustered_form_factors
@@ -44,11 +44,6 @@ from .transport import (CLOSED_LOSS, Transport, balance, check_elements, check_m
 
 FORM_FACTORS = ("auto",) + METHODS
 TRANSPORTS = ("auto", "dense", "hierarchical")
-#: "solve coarse, gather fine": faces larger than a patch are cut into elements of patch_size /
-#: ELEMENT_SPLIT, so a patch of a large face holds ELEMENT_SPLIT^2 elements: the gather's exact near
-#: field and its radiosity at the points rays hit (gather.NearRadiosity) work at that finer resolution
-#: while the solve keeps its patches (smaller faces stay whole, as they were)
-ELEMENT_SPLIT = 2
 #: transport="auto" is dense up to this many patches and hierarchical beyond (when the solver allows)
 AUTO_HIERARCHICAL_PATCHES = 12000
 #: Methods that solve on clusters of element sides (the others need one convex patch per element).
@@ -278,9 +273,8 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     elif not (isinstance(patch_size, (int, float)) and np.isfinite(patch_size) and patch_size > 0):
         raise InvalidScene(f"patch_size must be a positive length in metres or None, got {patch_size!r}")
     if clustered:
-        check_elements(count_patches(scene, patch_size / ELEMENT_SPLIT), opts["max_memory"])  # an upper bound
-        large = cut_faces(scene, patch_size)
-        elements = make_elements(scene, patch_size, np.where(large, patch_size / ELEMENT_SPLIT, patch_size))
+        check_elements(count_patches(scene, patch_size), opts["max_memory"])   # bounds make_elements' count
+        elements = make_elements(scene, patch_size)
         rays = ElementRays(scene, elements, opts["ray_backend"])
         layout = cluster(scene, elements, patch_size, light_signature(scene, elements, rays, patch_size, seed))
         patches = layout

@@ -5,15 +5,13 @@ which exists only on two-sided faces. A patch is a set of element sides that sha
 the solve. cluster() groups them so that the solve's size follows the scene's extent and not its
 tessellation:
 - the pieces of a face larger than `size` are grouped by a size x size grid in the face's plane, so
-  a big face holds several patches; its elements are smaller still (bake.ELEMENT_SPLIT per patch
-  side), and the gather reads them, so a shadow edge or a contact across such a patch shows without
-  adding unknowns;
+  a big face holds several patches;
 - faces smaller than `size` are grouped with their neighbours: same connected mesh region (faces
   sharing vertices), same side, same cell of a 3-D grid of `size`, normals within the same of 26
   direction cones (about 45 degrees), same emitting or not, similar reflectance (within 0.05). A
   tessellated wall becomes patches of about size x size; a small sphere about 26 patches;
-- with a light signature (refine.light_signature), only sides of small faces that receive about the
-  same direct light and are about as enclosed share a patch: patches split along shadows and contacts.
+- with a light signature (refine.light_signature), only sides that receive about the same direct
+  light and are about as enclosed share a patch: patches split along shadows and contacts.
 single() makes every front element side its own patch (what the pairwise form factors need).
 
 Patch quantities are area-weighted over the patch's sides: area (m^2), centroid, normal (unit, the
@@ -23,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .elements import cut_faces
 from .geometry import plane_basis
 from .sampling import quad_points
 
@@ -93,7 +90,7 @@ def regions(scene):
     return label
 
 
-def _build(scene, elements, sides, key, size=None):
+def _build(scene, elements, sides, key):
     """PatchSet from the element sides (n,2) and their integer group keys (n,k)."""
     _, patch = np.unique(key, axis=0, return_inverse=True)
     patch = patch.ravel()
@@ -123,7 +120,7 @@ def _build(scene, elements, sides, key, size=None):
     lead = big[np.searchsorted(patch[big], np.arange(P))]
     return PatchSet(side_patch=side_patch, members=sides, first=first, area=area, centroid=centroid,
                     normal=normal, face=f[lead], side=s[lead], reflectance=rho, emission=emit,
-                    size=float(elements.patch_size if size is None else size), member_face=f, member_area=a)
+                    size=float(elements.patch_size), member_face=f, member_area=a)
 
 
 def existing_sides(scene, elements):
@@ -147,12 +144,11 @@ def cluster(scene, elements, size, signature=None):
     sides = existing_sides(scene, elements)
     e, s = sides[:, 0], sides[:, 1]
     f = elements.face[e]
-    big = cut_faces(scene, size)[f]
+    pieces = np.bincount(elements.face, minlength=scene.n_faces)
+    big = pieces[f] > 1
     key = np.zeros((len(sides), 9), dtype=np.int64)
     if signature is not None:
-        # (small faces only: a large face's patches keep their grid cells, and their elements, half a
-        # patch in size, carry a shadow edge or a contact across them into the gather)
-        key[:, 8] = np.where(big, 0, signature[e, s])
+        key[:, 8] = signature[e, s]
     # faces cut into several elements: a grid in the face's own plane
     t, b = plane_basis(scene.face_normal)
     uv = np.stack([np.einsum("ij,ij->i", elements.centroid, t[elements.face]),
@@ -179,20 +175,24 @@ def cluster(scene, elements, size, signature=None):
     key[small, 6] = cone[small] * 2 + emits[small]
     key[small, 7] = rho[small] @ np.array([1, 1 << 20, 1 << 40])
     if signature is not None:
-        # cells of small faces whose sides do not all share one signature hold a shadow edge or a
-        # contact: cut them into cells of half the size (REFINE_LEVELS times)
+        # cells whose sides do not all share one signature hold a shadow edge or a contact: cut them
+        # into cells of half the size (REFINE_LEVELS times), where the elements are small enough
         key = np.concatenate([key, np.zeros((len(key), 1), dtype=np.int64)], axis=1)
         for level in range(1, REFINE_LEVELS + 1):
-            edge = _mixed_cells(key) & small
+            edge = _mixed_cells(key)
             if not edge.any():
                 break
-            fine3 = np.floor(elements.centroid[e] / (size / 2 ** level) + GRID_OFFSET).astype(np.int64)
-            key[edge, 3:6] = fine3[edge]
+            cs = size / 2 ** level
+            fine2 = np.floor((uv - lo[elements.face]) / cs).astype(np.int64)
+            fine3 = np.floor(elements.centroid[e] / cs + GRID_OFFSET).astype(np.int64)
+            eb, es = edge & big, edge & small
+            key[eb, 3:5] = fine2[e[eb]]
+            key[es, 3:6] = fine3[es]
             key[edge, 9] = level
-    return _build(scene, elements, sides, key, size)
+    return _build(scene, elements, sides, key)
 
 
-#: Cells of small faces that hold more than one light signature are cut into halves this many times.
+#: Cells that hold more than one light signature are cut into halves this many times.
 REFINE_LEVELS = 1
 
 

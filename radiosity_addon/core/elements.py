@@ -19,12 +19,10 @@ from .patches import Patches, _area_centroid, _divisions, _grid_quads
 
 
 def _bisect(tris, face, size):
-    """Longest-edge bisection of triangles (T,3,3) until no edge exceeds `size` (a length, or (F,) one
-    per face); CCW kept."""
+    """Longest-edge bisection of triangles (T,3,3) until no edge exceeds `size`; CCW kept."""
     done_t, done_f = [], []
-    size = np.asarray(size, dtype=np.float64)
+    limit = size * (1 + 1e-9)
     while len(tris):
-        limit = (size[face] if size.ndim else size) * (1 + 1e-9)
         e = np.linalg.norm(tris[:, [1, 2, 0]] - tris, axis=2)        # edge k runs from vertex k to k+1
         k = e.argmax(axis=1)
         split = e[np.arange(len(tris)), k] > limit
@@ -62,28 +60,12 @@ def _face_triangles(scene):
     return np.concatenate(tris), np.concatenate(faces)
 
 
-def cut_faces(scene, size):
-    """(F,) bool: make_elements(scene, size) cuts the face into more than one element (a convex quad
-    or a triangle with an edge longer than `size`; every other face: n-gons are cut into a star)."""
-    sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=scene.n_faces)
-    verts = np.concatenate(scene.faces) if scene.n_faces else np.zeros(0, dtype=np.int64)
-    start = np.repeat(np.concatenate([[0], np.cumsum(sizes)[:-1]]), sizes)
-    nxt = verts[start + (np.arange(len(verts)) - start + 1) % np.repeat(sizes, sizes)]
-    edge = np.linalg.norm(scene.vertices[nxt] - scene.vertices[verts], axis=1)
-    longest = np.zeros(scene.n_faces)
-    np.maximum.at(longest, np.repeat(np.arange(scene.n_faces), sizes), edge)
-    simple = (sizes == 3) | ((sizes == 4) & scene.face_convex)
-    return np.where(simple, longest > size * (1 + 1e-9), True)
-
-
-def make_elements(scene, size, face_size=None):
-    """Cut every face of `scene` into convex elements with edges <= size (metres), or <= face_size[f]
-    (F,) for face f when given; see the module. `size` is the elements' nominal patch_size."""
-    fsize = np.full(scene.n_faces, float(size)) if face_size is None else np.asarray(face_size, dtype=np.float64)
+def make_elements(scene, size):
+    """Cut every face of `scene` into convex elements with edges <= size (metres); see the module."""
     quad_f = np.array([f for f, idx in enumerate(scene.faces) if len(idx) == 4 and scene.face_convex[f]],
                       dtype=np.int64)
     qv = np.array([scene.vertices[scene.faces[f]] for f in quad_f]).reshape(-1, 4, 3)
-    m1, m2, _ = _divisions(qv, np.zeros((0, 3, 3)), fsize[quad_f])
+    m1, m2, _ = _divisions(qv, np.zeros((0, 3, 3)), size)
     corners, faces = [], []
     for a, b in {(int(x), int(y)) for x, y in zip(m1, m2)}:
         sel = (m1 == a) & (m2 == b)
@@ -91,7 +73,7 @@ def make_elements(scene, size, face_size=None):
         faces.append(np.repeat(quad_f[sel], a * b))
     tris, tface = _face_triangles(scene)
     if len(tris):
-        tris, tface = _bisect(tris, tface, fsize)
+        tris, tface = _bisect(tris, tface, size)
         corners.append(np.concatenate([tris, tris[:, 2:3]], axis=1))
         faces.append(tface)
     corners = np.concatenate(corners)

@@ -74,9 +74,8 @@ def _divisions(qv, tv, patch_size):
     m2 = np.maximum(edge(qv[:, 0], qv[:, 3]), edge(qv[:, 1], qv[:, 2]))
     mt = np.maximum.reduce([edge(tv[:, 0], tv[:, 1]), edge(tv[:, 1], tv[:, 2]), edge(tv[:, 2], tv[:, 0])]) \
         if len(tv) else np.zeros(0)
-    ceil = lambda x, size: np.maximum(1, np.ceil(x / size * (1 - 1e-9))).astype(np.int64)
-    # patch_size: one length, or (Q,) one per quad (then no triangles)
-    return ceil(m1, patch_size), ceil(m2, patch_size), ceil(mt, patch_size if np.ndim(patch_size) == 0 else 1.0)
+    ceil = lambda x: np.maximum(1, np.ceil(x / patch_size * (1 - 1e-9))).astype(np.int64)
+    return ceil(m1), ceil(m2), ceil(mt)
 
 
 def count_patches(scene, patch_size):

@@ -21,12 +21,7 @@ def test_same_seed_same_result(box, method):
     assert np.array_equal(a.radiosity, b.radiosity)
     assert not np.array_equal(a.radiosity, c.radiosity)          # the seed matters ...
     noise = {"raycast": 0.05, "montecarlo": 0.15}[method]    # ... within the method's noise
-    # (a block's small downward face beside its contact, B about 0.1-0.2, varies 12-17% from seed to
-    # seed with montecarlo, hence atol)
-    np.testing.assert_allclose(a.face_radiosity, c.face_radiosity, rtol=noise, atol=0.04)
-    w = scene.face_area[:, None]
-    assert np.sqrt((w * (a.face_radiosity - c.face_radiosity) ** 2).sum() / (w * c.face_radiosity ** 2).sum()) \
-        < noise / 20
+    np.testing.assert_allclose(a.face_radiosity, c.face_radiosity, rtol=noise, atol=0.03)
 
 
 def test_result_fields_are_consistent(box):

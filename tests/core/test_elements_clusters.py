@@ -118,36 +118,3 @@ def test_a_tessellated_mesh_bakes_faster_with_patches_than_faces():
         floor = r.patch_face < scene.n_faces - 1
         means.append((r.irradiance[floor, 0] * r.patch_area[floor]).sum() / r.patch_area[floor].sum())
     assert means[1] == pytest.approx(means[0], rel=0.01)
-
-
-def test_a_large_face_has_elements_finer_than_its_patches():
-    """Solve coarse, gather fine: a 2 m floor face (larger than a patch) is cut into elements of half
-    the patch size, four per patch, while its patches stay one per patch-size cell (no signature
-    split on large faces); faces smaller than a patch stay whole. Floor points across the blocker's
-    shadow edge, inside one patch, still read the lamp's exact shadow: lit points P cos / (4 pi d^2)
-    plus a little indirect light, shadowed points almost nothing."""
-    from radiosity_addon.core import PointLight
-    b = SceneBuilder()
-    floor = b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=0.5)
-    small = b.face([(0.2, 0.2, 1.0), (0.2, 0.35, 1.0), (0.35, 0.35, 1.0), (0.35, 0.2, 1.0)], rho=0.5)  # down
-    blocker = b.face([(0.8, 0.8, 0.5), (0.8, 1.2, 0.5), (1.2, 1.2, 0.5), (1.2, 0.8, 0.5)], rho=0.5)
-    lamp = PointLight((1.0, 1.0, 1.5), (100.0, 100.0, 100.0))
-    scene = b.scene([lamp])
-    result = bake(scene, patch_size=0.25)
-    el, lay = result.elements, result.layout
-    on_floor = el.face == floor
-    assert on_floor.sum() == 16 * 16 and np.allclose(el.area[on_floor], 0.125 ** 2)
-    assert (el.face == small).sum() == 1
-    floor_patches = np.unique(lay.side_patch[on_floor, 0])
-    assert len(floor_patches) == 8 * 8
-    # across the blocker's shadow edge (the shadow of x = 1.2 falls at x = 1.3 on the floor), within
-    # one patch-size cell of the floor and across its elements
-    x = np.stack([np.linspace(1.15, 1.45, 31), np.full(31, 1.0), np.zeros(31)], axis=1)
-    n = np.tile([0.0, 0.0, 1.0], (31, 1))
-    H = result.irradiance_at(x, n, faces=np.full(31, floor))
-    d = lamp.position - x
-    dist = np.linalg.norm(d, axis=1)
-    direct = 100.0 / (4 * np.pi) * (d[:, 2] / dist) / dist ** 2
-    lit, shadow = x[:, 0] > 1.31, x[:, 0] < 1.29
-    assert (H[lit, 0] >= direct[lit]).all() and (H[lit, 0] < 1.1 * direct[lit]).all()   # plus indirect
-    assert (H[shadow, 0] < 0.1 * direct[shadow]).all()

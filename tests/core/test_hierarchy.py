@@ -11,8 +11,6 @@ from .builders import SceneBuilder, random_face_points
 from .test_gather import _furnace_scene
 
 bake_module = __import__("radiosity_addon.core.bake", fromlist=["bake"])
-patches_module = __import__("radiosity_addon.core.patches", fromlist=["count_patches"])
-transport_module = __import__("radiosity_addon.core.transport", fromlist=["check_elements"])
 
 
 def _links_to_region(T, rows, region):
@@ -180,9 +178,8 @@ def test_auto_transport_and_bad_input(monkeypatch):
         bake(scene, patch_size=0.5, transport="hierarchical", form_factors="raycast")
     with pytest.raises(InvalidScene, match="unknown transport"):
         bake(scene, patch_size=0.5, transport="sparse")
-    elements_fit = transport_module.check_elements(patches_module.count_patches(scene, 0.5 / bake_module.ELEMENT_SPLIT))
     with pytest.raises(SceneTooLarge, match="hierarchical transport's links"):
-        bake(scene, patch_size=0.5, transport="hierarchical", max_memory=elements_fit + 100000)
+        bake(scene, patch_size=0.5, transport="hierarchical", max_memory=int(2.005e8))    # elements fit
 
 
 def test_patches_are_smaller_along_the_shadow_edge(monkeypatch):

@@ -390,12 +390,9 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     x[:, 2] = np.maximum(x[:, 2], 2e-3)
     ref = result.radiosity_at(x, tx.normals.reshape(-1, 3), mesh["poly_face"][tx.poly.ravel()])
     ref, _ = resolve(ref.reshape(len(tx), -1, 3), np.ones(tx.inside.shape, bool), tx)
-    # (both are gathers with their own noise, about 0.5-1% each, and the light changes within those
-    # 2 mm at the foot of a lit wall: measured 0.6-1.1% rms, single texels to 4-8% at gather_error 0.02
-    # and 0.005, with elements of 0.25 and of 0.125 m; a leak under the floor shows as 40%, see the
-    # inset check below)
-    d = img[j, i, 0][low] / ref[low, 0] - 1
-    assert np.sqrt((d ** 2).mean()) < 0.015 and np.abs(d).max() < 0.1
+    # (both are gathers with their own noise, about 0.5-1% each; a leak under the floor shows as
+    # 40%, see the inset check below)
+    np.testing.assert_allclose(img[j, i, 0][low], ref[low, 0], rtol=0.03)
     with pytest.warns(RadiosityWarning, match="inset"):
         texel_radiosity(result, _raster(mesh, 4, 4), mesh["poly_face"])
 
