@@ -11,7 +11,9 @@ hit at distance 0 by rays leaving it, as it would be with Embree's ray start at 
 Origins are lifted off their surface by eps along its normal (lift()), or less where another surface
 lies closer than that: in the wedge where a torus or a sphere rests on the floor, a point 0.1 mm
 above the floor lifted by a full eps would start its rays under the floor, and they would escape
-through it (a closed room read 1-3% dark along such contacts).
+through it (in a furnace the bottom patches of a cylinder lying on the floor read up to 36% dark,
+the floor beside a lying torus 1.3%). A form-factor ray that still escapes or is lost is checked
+along its start path (crossed()): at a crease it may have started behind the other surface.
 
 A one-sided face may be modelled back to back with a copy of itself (same corners, reversed): a
 sheet with two sides. The two copies are hit at the same distance, so a ray would reach either at
@@ -62,8 +64,9 @@ class ElementRays:
         lies within that along the normal (a wedge: a point under a resting torus, or on its underside
         just above the floor), both distances shrink to WEDGE_SHARE c a / (1 + a), c the distance to
         that surface and a the cosine between the normals: every ray then starts in front of that
-        surface's plane, whatever its direction. Points closer than PROBE_START eps keep eps (they
-        touch; contacts and the gather's touching sides handle them)."""
+        surface's plane, whatever its direction; no shorter than PROBE_START eps (a point closer than
+        that touches the surface: contacts and the gather's touching sides handle it). A surface
+        along the normal (cosine below WEDGE_COS) is a crease, not a wedge: eps stays."""
         x = np.asarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         offset = np.full(len(x), float(self.eps))
