@@ -105,9 +105,9 @@ class ElementRays:
         """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
         lost: the ray reached the back of a one-sided face. offset: (N,) start offset along each
         direction (default eps; lift()'s for lifted origins)."""
-        off = self.eps if offset is None else np.asarray(offset, dtype=np.float64)[:, None]
-        prim, t = self.tracer.intersect(origins + off * directions, directions)
-        t = t + (self.eps if offset is None else off[:, 0])
+        off = np.full(len(origins), float(self.eps)) if offset is None else np.asarray(offset, dtype=np.float64)
+        prim, t = self.tracer.intersect(origins + off[:, None] * directions, directions)
+        t = t + off
         hit = prim >= 0
         e = np.where(hit, self.owner[np.maximum(prim, 0)], -1)
         side = (dot(directions, self.normal[np.maximum(e, 0)]) > 0).astype(np.int64)

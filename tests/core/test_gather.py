@@ -248,7 +248,7 @@ def test_furnace_along_a_wedge_contact():
     its lowest faces rise from the floor at 7.5 degrees, so for about 1 mm either side of the contact
     line the floor and the cylinder are closer than the rays' lift. Lifted the full eps, those points
     started their rays under the floor (or inside the cylinder) and lost them: the cylinder's bottom
-    patches read 2-4% low, and points beside the contact after them. Every patch and every point
+    patches read up to 36% low (measured before the fix), and points beside the contact after them. Every patch and every point
     read B = 2."""
     b = SceneBuilder()
     b.grid(0, 2, 0, 2, 0.0, 8, rho=0.5, emission=1.0)
