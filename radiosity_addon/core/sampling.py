@@ -158,7 +158,18 @@ def clipped_quad_points(corners, x, n, u):
     """Area-uniform points (N,S,3) on the part of each quad / triangle (N,4,3) in front of the
     point x (N,3) with normal n, for uniforms u (N,S,2) (stratified u give stratified points);
     where nothing is in front, on the whole quad. Samples spent behind a receiver's horizon would
-    carry no weight, so an element that straddles the horizon is sampled where it can be seen."""
+    carry no weight, so an element that straddles the horizon is sampled where it can be seen.
+    Only the quads that straddle it are clipped (the others are sampled whole: the same points)."""
+    corners = np.asarray(corners, dtype=np.float64)
+    out = quad_points(corners[:, None], u)
+    h = np.einsum("nkj,nj->nk", corners - x[:, None], n)
+    cut = np.flatnonzero((h < 0).any(axis=1) & (h >= 0).any(axis=1))
+    if cut.size:
+        out[cut] = _clipped_points(corners[cut], x[cut], n[cut], u[cut], out[cut])
+    return out
+
+
+def _clipped_points(corners, x, n, u, whole):
     poly, cnt = clip_to_halfspace(corners, x, n)
     v0 = poly[:, :1]
     tris = np.stack([np.broadcast_to(v0, (len(poly), 3, 3)), poly[:, 1:4], poly[:, 2:5]], axis=2)   # (N,3,3,3)
@@ -177,5 +188,4 @@ def clipped_quad_points(corners, x, n, u):
     t = np.take_along_axis(tris, k[..., None, None].repeat(3, axis=2).repeat(3, axis=3), axis=1)   # (N,S,3,3)
     p = t[..., 0, :] + (s * (1 - u[..., 1]))[..., None] * (t[..., 1, :] - t[..., 0, :]) \
         + (s * u[..., 1])[..., None] * (t[..., 2, :] - t[..., 0, :])
-    whole = quad_points(corners[:, None], u)
     return np.where(ok[:, None, None], p, whole)
