@@ -1,9 +1,10 @@
 """Which elements lie near a point: a multi-level uniform grid over spheres.
 
 Each sphere (centre c, radius r) goes into the one cell containing c on the grid level whose cell
-size is the power of two just above r; a query point checks the 27 cells around it on every level,
-then the exact distance. Pure NumPy: cells are int64 hash keys, sorted once; queries are batched
-searchsorted calls. Memory is one key per sphere; work per query is 27 lookups per level.
+size is the power of two just above r; a query point checks the cells around it on every level
+that lie closer to it than the cell size (at most 27, about 21 on average), then the exact
+distance. Pure NumPy: cells are int64 hash keys, sorted once, with the range of spheres in each;
+queries are batched searchsorted calls. Memory is one key per sphere.
 """
 import numpy as np
 
@@ -29,21 +30,31 @@ class SphereIndex:
             size = 2.0 ** float(L)
             key = _hash(np.floor(self.centres[idx] / size).astype(np.int64))
             order = np.argsort(key, kind="stable")
-            self.levels.append((size, key[order], idx[order]))
+            cells, start, count = np.unique(key[order], return_index=True, return_counts=True)
+            self.levels.append((size, cells, start, count, idx[order]))
 
     def within(self, points):
         """(q, s): every pair of point index q and sphere index s with |p_q - c_s| < r_s."""
+        points = np.asarray(points, dtype=np.float64)
         qs, ss = [], []
-        for size, keys, idx in self.levels:
-            cell = np.floor(points / size).astype(np.int64)
-            probe = _hash(cell[:, None, :] + _OFFSETS[None])             # (N,27)
-            lo = np.searchsorted(keys, probe, side="left").ravel()
-            hi = np.searchsorted(keys, probe, side="right").ravel()
-            rep = hi - lo
-            if not rep.any():
+        for size, cells, start, count, idx in self.levels:
+            u = points / size
+            cell = np.floor(u)
+            f = u - cell
+            # the gap from the point to each neighbouring cell, in cell sizes: a sphere of this level
+            # (radius <= size) in a cell one size or more away cannot reach the point
+            gap = np.where(_OFFSETS[None] < 0, f[:, None], np.where(_OFFSETS[None] > 0, 1.0 - f[:, None], 0.0))
+            q, o = np.nonzero(np.einsum("nkj,nkj->nk", gap, gap) < 1.0)
+            probe = _hash(cell.astype(np.int64)[q] + _OFFSETS[o])
+            pos = np.minimum(np.searchsorted(cells, probe), len(cells) - 1)
+            hit = cells[pos] == probe
+            q, pos = q[hit], pos[hit]
+            rep = count[pos]
+            if not rep.size:
                 continue
-            q = np.repeat(np.repeat(np.arange(len(points)), 27), rep)
-            j = np.repeat(lo, rep) + np.arange(rep.sum()) - np.repeat(np.cumsum(rep) - rep, rep)
+            first = np.cumsum(rep) - rep
+            j = np.repeat(start[pos] - first, rep) + np.arange(int(rep.sum()))
+            q = np.repeat(q, rep)
             s = idx[j]
             d = points[q] - self.centres[s]
             ok = np.einsum("ij,ij->i", d, d) < self.radii[s] ** 2
