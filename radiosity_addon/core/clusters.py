@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import row_ids
 from .geometry import plane_basis
 from .sampling import quad_points
 
@@ -92,8 +93,7 @@ def regions(scene):
 
 def _build(scene, elements, sides, key):
     """PatchSet from the element sides (n,2) and their integer group keys (n,k)."""
-    _, patch = np.unique(key, axis=0, return_inverse=True)
-    patch = patch.ravel()
+    patch = row_ids(*key.T)
     order = np.lexsort((sides[:, 1], sides[:, 0], patch))
     sides, patch = sides[order], patch[order]
     P = int(patch.max()) + 1 if len(patch) else 0
@@ -201,8 +201,7 @@ def _mixed_cells(key):
     direct light two or more signature bins apart (a factor 4: a shadow edge, not a smooth falloff,
     which crosses one bin at a time) or different enclosure or sky bins (a contact, a crevice)."""
     cell_key = np.delete(key, 8, axis=1)
-    _, cell = np.unique(cell_key, axis=0, return_inverse=True)
-    cell = cell.ravel()
+    cell = row_ids(*cell_key.T)
     sig = key[:, 8]
     n = cell.max() + 1 if len(cell) else 0
     out = np.zeros(len(sig), dtype=bool)

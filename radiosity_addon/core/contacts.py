@@ -15,6 +15,7 @@ point touches nothing.
 """
 import numpy as np
 
+from .arrays import row_ids
 from .geometry import plane_basis
 
 #: Normals count as opposite when their dot product is below -(1 - NORMAL_TOL) (about 1.4 mrad).
@@ -76,18 +77,6 @@ def polygon_area(poly, count):
     live = idx[None] < count[:, None]
     p, q = poly, np.take_along_axis(poly, nxt[..., None].repeat(2, axis=2), axis=1)
     return 0.5 * np.where(live, _cross2(p[..., 0], p[..., 1], q[..., 0], q[..., 1]), 0.0).sum(axis=1)
-
-
-def _row_ids(*cols):
-    """(N,) int64 id of each row of the integer columns, numbered in lexicographic row order (what
-    np.unique(np.column_stack(cols), axis=0, return_inverse=True) gives, with 1-D sorts only)."""
-    key = np.zeros(len(cols[0]), dtype=np.int64)
-    for c in cols:
-        values, rank = np.unique(c, return_inverse=True)
-        # renumbered after every column: the key stays below rows^2, far from overflowing
-        values, key = np.unique(key * len(values) + rank.ravel(), return_inverse=True)
-        key = key.ravel()
-    return key
 
 
 def _pairs_in_runs(run_a, run_b):
@@ -162,7 +151,7 @@ class Contacts:
         found = []
         for shift in (0.0, 0.5):                      # bins of 2 tol at two offsets: any pair within
             dkey = np.floor(cd / (2 * tol) + shift).astype(np.int64)     # tol shares one of them
-            group = _row_ids(nkey[:, 0], nkey[:, 1], nkey[:, 2], dkey)
+            group = row_ids(nkey[:, 0], nkey[:, 1], nkey[:, 2], dkey)
             counts = np.bincount(group)
             has_a = np.bincount(group[orient], minlength=len(counts)) > 0
             has_b = np.bincount(group[~orient], minlength=len(counts)) > 0
@@ -176,7 +165,7 @@ class Contacts:
             k = np.arange(len(owner)) - np.repeat(np.cumsum(rep) - rep, rep)
             gu = cu0[owner] + k // nv[owner]
             gv = cv0[owner] + k % nv[owner]
-            run = _row_ids(group[owner], gu, gv)
+            run = row_ids(group[owner], gu, gv)
             a_sel, b_sel = orient[owner], ~orient[owner]
             i, j = _pairs_in_runs(run[a_sel], run[b_sel])
             found.append(np.column_stack([owner[a_sel][i], owner[b_sel][j]]))

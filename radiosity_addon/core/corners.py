@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import row_ids
 from .clusters import regions
 from .errors import InvalidScene
 from .sampling import tangent_frames
@@ -71,8 +72,7 @@ def gather_points(mesh, eps, flip=False, probe=None):
     cols = [mesh.corner_vertex, *np.round(n * 1e5).astype(np.int64).T]
     if probe is not None:
         cols.append(probe(own, n, PROBE_REACH * dist))
-    _, key = np.unique(np.column_stack(cols), axis=0, return_inverse=True)
-    key = key.ravel()
+    key = row_ids(*cols)
     G = int(key.max()) + 1 if len(key) else 0
     count = np.bincount(key, minlength=G)[:, None]
 
@@ -100,7 +100,7 @@ def probe_signature(rays, points, normals, reach):
     o = np.repeat(points + rays.eps * normals, k, axis=0)
     e, s, dist, lost = rays.first_hit(o, d.reshape(-1, 3))
     code = np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
-    return np.unique(code, axis=0, return_inverse=True)[1].ravel()
+    return row_ids(*code.T)
 
 
 def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None):

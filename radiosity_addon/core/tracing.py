@@ -22,7 +22,7 @@ front of its twin instead.
 """
 import numpy as np
 
-from .contacts import _row_ids
+from .arrays import row_ids
 from .rays import make_tracer
 
 
@@ -159,14 +159,14 @@ def twins(scene):
     nf = scene.n_faces
     out = np.full(nf, -1, dtype=np.int64)
     r = np.round(scene.vertices / tol).astype(np.int64)
-    position = _row_ids(r[:, 0], r[:, 1], r[:, 2])                 # vertices at one place share an id
+    position = row_ids(r[:, 0], r[:, 1], r[:, 2])                 # vertices at one place share an id
     sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=nf)
     key = np.zeros(nf, dtype=np.int64)
     base = 0
     for k in np.unique(sizes):                                     # faces with the same corner set
         fs = np.flatnonzero(sizes == k)
         corners = np.sort(position[np.array([scene.faces[f] for f in fs], dtype=np.int64)], axis=1)
-        ids = _row_ids(*corners.T)
+        ids = row_ids(*corners.T)
         key[fs] = base + ids
         base += int(ids.max()) + 1
     order = np.argsort(key, kind="stable")
