@@ -16,10 +16,10 @@ Units and conventions
   Blender material mixing on Backfacing, e.g. a one-sided light). Only the clustered
   ("montecarlo"/"auto") path supports two-sided faces; the pairwise methods need one-sided ones.
 """
+import itertools
 import warnings
 
 import numpy as np
-
 
 from .errors import InvalidScene, RadiosityWarning
 from .geometry import plane_basis, project_2d, triangulate_2d
@@ -180,13 +180,40 @@ def _as_vertices(vertices):
 
 
 def _as_faces(faces, nv):
-    out = []
+    """Each face as an int64 index array, validated. All faces at once (a 100k-face scene in
+    milliseconds); any problem found sends them through the face-by-face check that names it."""
     try:
         faces = list(faces)
     except TypeError:
         raise InvalidScene("faces must be a sequence of vertex-index sequences") from None
     if not faces:
         raise InvalidScene("scene is empty: no faces")
+    fast = _faces_at_once(faces, nv)
+    return fast if fast is not None else _faces_one_by_one(faces, nv)
+
+
+def _faces_at_once(faces, nv):
+    """The faces as int64 arrays, or None when any face is malformed (the slow path says which)."""
+    if any(isinstance(f, (str, bytes)) for f in faces):
+        return None
+    try:
+        counts = np.fromiter((len(f) for f in faces), dtype=np.int64, count=len(faces))
+        flat = np.fromiter(itertools.chain.from_iterable(faces), dtype=np.float64, count=int(counts.sum()))
+    except (TypeError, ValueError):
+        return None
+    if counts.min() < 3 or not np.all(flat == np.round(flat)) or flat.min() < 0 or flat.max() >= nv:
+        return None
+    idx = flat.astype(np.int64)
+    starts = np.cumsum(counts) - counts
+    for k in np.unique(counts):                       # repeated vertices, one face length at a time
+        rows = np.sort(idx[starts[counts == k][:, None] + np.arange(k)], axis=1)
+        if (rows[:, 1:] == rows[:, :-1]).any():
+            return None
+    return np.split(idx, starts[1:])
+
+
+def _faces_one_by_one(faces, nv):
+    out = []
     for f, face in enumerate(faces):
         try:
             idx = np.asarray(face, dtype=np.float64)
