@@ -1,0 +1,78 @@
+"""The core's array and geometry helpers against brute force: what the fast paths must give."""
+import numpy as np
+
+from radiosity_addon.core.arrays import row_ids
+from radiosity_addon.core.hierarchy import balance_links
+from radiosity_addon.core.sampling import clipped_quad_points, quad_points
+from radiosity_addon.core.scene import _faces_at_once, _faces_one_by_one
+from radiosity_addon.core.spatial import SphereIndex
+
+
+def test_row_ids_number_rows_as_unique_does():
+    rng = np.random.default_rng(0)
+    a = rng.integers(-3, 4, size=(5000, 4))
+    expected = np.unique(a, axis=0, return_inverse=True)[1].ravel()
+    assert np.array_equal(row_ids(*a.T), expected)
+    # columns of different dtypes: the same rows share an id, different rows never do
+    ids = row_ids(a[:, 0], a[:, 1].astype(np.float64), a[:, 2] > 0)
+    key = np.unique(np.column_stack([a[:, 0], a[:, 1], a[:, 2] > 0]), axis=0, return_inverse=True)[1].ravel()
+    assert np.array_equal(ids, key)
+
+
+def test_sphere_index_finds_exactly_the_pairs_within_the_radius():
+    rng = np.random.default_rng(1)
+    centres = rng.random((3000, 3)) * [4, 3, 2]
+    radii = np.exp(rng.normal(np.log(0.1), 1.0, 3000))          # many levels, some far above the cells
+    points = rng.random((700, 3)) * [4.4, 3.3, 2.2] - 0.2
+    q, s = SphereIndex(centres, radii).within(points)
+    d2 = ((points[:, None] - centres[None]) ** 2).sum(axis=2)
+    want = np.flatnonzero((d2 < radii[None] ** 2).ravel())
+    assert np.array_equal(np.sort(q * len(centres) + s), want)
+
+
+def test_clipped_points_lie_in_front_and_match_whole_quads_elsewhere():
+    rng = np.random.default_rng(2)
+    N = 4000
+    base, a, b = rng.normal(size=(3, N, 3))
+    quads = np.stack([base, base + a, base + a + b, base + b], axis=1)
+    x = rng.normal(size=(N, 3))
+    n = rng.normal(size=(N, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    u = rng.random((N, 3, 2))
+    p = clipped_quad_points(quads, x, n, u)
+    h = np.einsum("nkj,nj->nk", quads - x[:, None], n)
+    straddle = (h < 0).any(axis=1) & (h >= 0).any(axis=1)
+    in_front = np.einsum("nsj,nj->ns", p - x[:, None], n)
+    assert (in_front[straddle] >= -1e-9).all()
+    assert np.allclose(p[~straddle], quad_points(quads[~straddle][:, None], u[~straddle]))
+
+
+def test_faces_at_once_agree_with_one_by_one_and_refuse_what_it_refuses():
+    rng = np.random.default_rng(3)
+    faces = [rng.choice(50, size=k, replace=False) for k in rng.integers(3, 8, 2000)] + [[1, 2, 3], (4, 5, 6, 7)]
+    fast, slow = _faces_at_once(faces, 50), _faces_one_by_one(faces, 50)
+    assert len(fast) == len(slow) and all(np.array_equal(f, g) and f.dtype == g.dtype for f, g in zip(fast, slow))
+    for bad in ([[0, 1, 1]], [[0, 1]], [[0, 1, 50]], [[0, 1, 2.5]], [[[0, 1, 2]]], ["012"], [[0, 1, 2], 5]):
+        assert _faces_at_once(bad, 50) is None
+
+
+def test_balance_links_keeps_reciprocity_and_meets_the_targets():
+    rng = np.random.default_rng(4)
+    P = 60
+    area = rng.random(P) + 0.5
+    G = rng.random((P, P)) * (rng.random((P, P)) < 0.3)
+    G = G + G.T                                          # A_i F_ij symmetric
+    F = G / area[:, None] / G.sum(axis=1, keepdims=True).max() * 0.9
+    i, j = np.nonzero(F)
+    target = np.where(rng.random(P) < 0.5, 0.8, np.nan)
+    v = balance_links(i, j, F[i, j], area, target, iterations=2000, tol=1e-10)
+    S = np.zeros((P, P))
+    S[i, j] = v
+    AS = area[:, None] * S
+    assert np.allclose(AS, AS.T, rtol=1e-12, atol=0)
+    rows = S.sum(axis=1)
+    fixed = np.isfinite(target)
+    assert np.allclose(rows[fixed], 0.8, atol=1e-8) and (rows <= 1 + 1e-9).all()
+    # the entries in any order: the same values
+    p = rng.permutation(len(i))
+    assert np.allclose(balance_links(i[p], j[p], F[i, j][p], area, target, iterations=2000, tol=1e-10), v[p])
