@@ -205,6 +205,11 @@ class Contacts:
         def proj(P):
             return np.stack([np.einsum("nkj,nj->nk", P, t), np.einsum("nkj,nj->nk", P, b)], axis=2)
         pa, pb = proj(A), proj(B)
+        # only triangles whose boxes overlap can overlap by an area (most candidates do not)
+        box = (np.minimum(pa.max(axis=1), pb.max(axis=1)) - np.maximum(pa.min(axis=1), pb.min(axis=1))).min(axis=1) > 0
+        if not box.any():
+            return _empty()
+        pa, pb, pair, f = pa[box], pb[box], pair[box], f[box]
         poly, cnt = clip_polygons(pb, np.full(len(pb), 3), pa)
         area = np.abs(polygon_area(poly, cnt))
         ref = np.minimum(np.abs(polygon_area(pa, np.full(len(pa), 3))), np.abs(polygon_area(pb, np.full(len(pb), 3))))
