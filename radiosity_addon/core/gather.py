@@ -10,7 +10,9 @@ the side n points to):
 3. the sky and the light from all other surfaces, from `rays` stratified cosine-weighted rays: an
    escaping ray brings pi L_sky, a ray hitting an element side brings that side's radiosity;
 4. near elements exactly: an element is *near* x when its centroid lies within NEAR_FACTOR of its
-   diameters. Such an element subtends about 1/(2 pi NEAR_FACTOR^2) = 1/57 of the hemisphere or
+   diameters and its unoccluded form factor is NEAR_MIN_FF or more (smaller ones, half of the
+   candidates in a finely tessellated room, together about 1% of the hemisphere, are left to the
+   rays). Such an element subtends about 1/(2 pi NEAR_FACTOR^2) = 1/57 of the hemisphere or
    more, which 256 rays would see only about 4 times, an estimate that errs by about half its
    value (spatial.SphereIndex finds them all, whether rays hit them or not); instead the element
    contributes its exact point-to-polygon form factor times its visible
@@ -45,6 +47,9 @@ from .tracing import dot
 
 NEAR_FACTOR = 3.0
 NEAR_SAMPLES = 2
+#: near sides with a smaller unoccluded form factor are left to the rays (they fill too little of
+#: the hemisphere for the rays' noise on them to matter)
+NEAR_MIN_FF = 1e-3
 #: a near side read by at least this many gather rays takes its radiosity where they hit it
 #: (NearRadiosity): the surfaces next to a crease or a contact, which fill much of the hemisphere
 MIN_HITS = 4
@@ -170,7 +175,7 @@ class Gather:
         emitter = hit & self.emitting_side[e, hs]
         hit &= ~emitter
         E2 = 2 * len(el)
-        code, te, ts = self._near_sides(xf, nf, lift[free], f[free])  # sorted (point, element, side) codes
+        code, near_ff, te, ts = self._near_sides(xf, nf, lift[free], f[free])  # sorted (point, element, side)
         # a point lying on another surface it faces (a sphere's pole or a torus resting on the floor):
         # its rays into that surface's plane hit it at once (the origin, lifted along the point's own
         # face, may lie just behind it)
@@ -214,7 +219,8 @@ class Gather:
             seen_B, c = self._near_radiosity(code, ray_code, near, np.repeat(o, K, axis=0), d.reshape(-1, 3), tt, he,
                                              hs, rng)
             cast += c
-            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B)
+            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B,
+                                              near_ff)
             var_l += v
             cast += c
         for em, values in self.emitters:
@@ -253,7 +259,8 @@ class Gather:
     def _near_sides(self, x, n=None, lift=None, faces=None):
         """Sorted codes point * 2E + element * 2 + side of the element sides near each point (the
         element's centroid within NEAR_FACTOR diameters) that face it, not edge-on, partly above its
-        horizon (normals n), and are not small emitters; and (N,) element (-1: none) and side of an opaque side each point touches: the point
+        horizon (normals n), fill at least NEAR_MIN_FF of it, and are not small emitters; their form
+        factors (None without n); and (N,) element (-1: none) and side of an opaque side each point touches: the point
         lies in its plane (within eps) and inside it, faces it (normal n against the side's), and is
         on another surface (`faces`: the point's face; `lift`: its geometric normal) that meets the
         side's plane at an angle (coplanar surfaces are contacts.py's)."""
@@ -265,16 +272,26 @@ class Gather:
         # a surface touching it (contacts cover that, or the touched sides below)
         flat = np.abs(h) <= 0.5 * self.rays.eps
         ok = ~flat & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
+        F = None
         if n is not None and ok.any():
             # sides wholly below the point's horizon have a zero form factor (the neighbours on a
             # convex surface, the floor under a rug): nothing to gather, no visibility to sample
             k = np.flatnonzero(ok)
             above = np.einsum("nkj,nj->nk", el.corners[e[k]] - x[q[k], None], n[q[k]]) > 0
             ok[k[~above.any(axis=1)]] = False
-        code = np.unique(q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok])
+            # sides that fill less than NEAR_MIN_FF of the hemisphere are left to the rays (half
+            # the near sides, 0.75% of the hemisphere on average in the furnished room)
+            k = np.flatnonzero(ok)
+            F = self._form_factors(x[q[k]], n[q[k]], e[k], s[k])
+            ok[k[F < NEAR_MIN_FF]] = False
+            F = F[F >= NEAR_MIN_FF]
+        code = q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok]
+        order = np.argsort(code)
+        code = code[order]
+        F = None if F is None else F[order]
         te, ts = np.full(len(x), -1), np.zeros(len(x), dtype=np.int64)
         if n is None or not flat.any():
-            return code, te, ts
+            return code, F, te, ts
         q, e = q[flat], e[flat]
         # a tangent contact: the point's normal against the front of the other surface. (The back of
         # a two-sided neighbour on the point's own smooth surface looks the same from its shared
@@ -292,20 +309,24 @@ class Gather:
             scale = np.linalg.norm(edge, axis=2).max(axis=1)
             inside = (w >= -1e-9 * scale[:, None] ** 2).all(axis=1)
             te[q[inside]], ts[q[inside]] = e[inside], s[inside]
-        return code, te, ts
+        return code, F, te, ts
 
-    def _near(self, x, n, o, key, rng, samples, seen_B=None):
+    def _form_factors(self, x, n, e, s):
+        """(m,) exact unoccluded form factors from points x (m,3), normals n to element sides (e, s)."""
+        corners = self.elements.corners[e]
+        back = s == 1
+        corners[back] = corners[back][:, ::-1]
+        return point_to_polygon(x, n, corners, self.side_normal[e, s])
+
+    def _near(self, x, n, o, key, rng, samples, seen_B=None, F=None):
         """Exact form factor x visible fraction x radiosity of the near element sides `key` (m,3) =
         (point, element, side); seen_B: (mean radiosity (m,3), its variance (m,), measured (m,)) where
-        the gather's rays saw each side (_near_radiosity). Returns (H (N,3), near share (N,), variance
+        the gather's rays saw each side (_near_radiosity); F: their form factors if known. Returns (H (N,3), near share (N,), variance
         (N,) of its luminance from the sampling, rays cast)."""
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
-        corners = el.corners[e]
-        back = s == 1
-        corners[back] = corners[back][:, ::-1]
         pn = self.side_normal[e, s]
-        F = point_to_polygon(x[q], n[q], corners, pn)
+        F = self._form_factors(x[q], n[q], e, s) if F is None else F
         y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng))
         ny = np.broadcast_to(pn[:, None], y.shape)
         frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, ny, self.rays, self.rays.eps)

@@ -368,7 +368,7 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     """The box's four walls under a lamp and a sky: their border texels' clamped points lie on the
     floor (the walls' bottom edges) and on the box's vertical edges, which inset=texel_inset(scene)
     moves off the other surface. Every texel is filled, and the texels along the floor agree with
-    a gather 2 mm higher within 3% (no sky leaking under the floor). Without the inset texel_radiosity
+    a gather 2 mm higher (no sky leaking under the floor). Without the inset texel_radiosity
     warns."""
     from radiosity_addon.core import RadiosityWarning, Sky
     lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
@@ -390,9 +390,11 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     x[:, 2] = np.maximum(x[:, 2], 2e-3)
     ref = result.radiosity_at(x, tx.normals.reshape(-1, 3), mesh["poly_face"][tx.poly.ravel()])
     ref, _ = resolve(ref.reshape(len(tx), -1, 3), np.ones(tx.inside.shape, bool), tx)
-    # (both are gathers with their own noise, about 0.5-1% each; a leak under the floor shows as
-    # 40%, see the inset check below)
-    np.testing.assert_allclose(img[j, i, 0][low], ref[low, 0], rtol=0.03)
+    # both are gathers with their own noise: about 0.5-1% each, and up to 4% between seeds in the
+    # texels beside the box's vertical edges (the light changes steeply there); a leak under the
+    # floor shows as 40% in every texel along it (see the inset check below)
+    rel = np.abs(img[j, i, 0][low] / ref[low, 0] - 1)
+    assert np.median(rel) < 0.01 and rel.max() < 0.08, (np.median(rel), rel.max())
     with pytest.warns(RadiosityWarning, match="inset"):
         texel_radiosity(result, _raster(mesh, 4, 4), mesh["poly_face"])
 
