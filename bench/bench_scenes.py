@@ -38,12 +38,15 @@ import scenes  # noqa: E402
 SCENE_NAMES = ("cornell", "outdoor", "interior", "furnace")
 
 
-def addon_bake(desc):
-    """Register the add-on, bake the compared objects with default settings. Returns
-    ({attribute: {name: (L,3)}}, seconds, settings dict, summary, error)."""
+def addon_bake(desc, overrides=None):
+    """Register the add-on, bake the compared objects with default settings (or these `overrides` of
+    scene.radiosity's, set in order). Returns ({attribute: {name: (L,3)}}, seconds, settings dict,
+    summary, error)."""
     import radiosity_addon
     radiosity_addon.register()
     rs = bpy.context.scene.radiosity
+    for k, v in (overrides or {}).items():
+        setattr(rs, k, v)
     objs = [bpy.data.objects[n] for n in desc["objects"]]
     for o in bpy.context.view_layer.objects:
         o.select_set(False)
@@ -51,8 +54,8 @@ def addon_bake(desc):
         o.select_set(True)
     bpy.context.view_layer.objects.active = objs[0]
     settings = {k: getattr(rs, k) for k in ("quality", "patch_size", "auto_patches", "form_factors", "solver",
-                                             "tolerance", "rays_per_pair", "two_sided", "smooth_angle",
-                                             "attribute_name", "preview_material") if hasattr(rs, k)}
+                                             "tolerance", "rays_per_pair", "gather_error", "two_sided",
+                                             "smooth_angle", "attribute_name", "preview_material") if hasattr(rs, k)}
     t = time.perf_counter()
     try:
         result = bpy.ops.radiosity.bake()
@@ -90,7 +93,7 @@ def furnace_report(vals, exact=cycles_curve.FURNACE_VALUE, worst=5):
     return rows, where[:worst]
 
 
-def run_scene(name, samples, curve=True, params=None, log=print):
+def run_scene(name, samples, curve=True, params=None, log=print, overrides=None):
     out = {"scene": name}
     desc = scenes.build(name, **(params or {}))
     out["params"] = desc["params"]
@@ -98,9 +101,9 @@ def run_scene(name, samples, curve=True, params=None, log=print):
     log(f"\n=== {name}: {len(desc['objects'])} objects, {sum(desc['corners'].values())} corners {desc['corners']}")
     ref_seeds, weights, meta = cycles_curve.reference_for(desc)
     out["reference"] = {k: meta.get(k) for k in ("samples", "seeds", "seconds", "blender", "exact")}
-    values, seconds, settings, summary, error = addon_bake(desc)
+    values, seconds, settings, summary, error = addon_bake(desc, overrides)
     out.update(addon_seconds=seconds, addon_settings=settings, addon_summary=summary, addon_error=error)
-    log(f"add-on default bake ({settings.get('quality')}, two_sided={settings.get('two_sided')}): {seconds:.1f} s  "
+    log(f"add-on {'default ' if not overrides else ''}bake ({settings.get('quality')}, two_sided={settings.get('two_sided')}): {seconds:.1f} s  "
         f"{summary}" + (f"  PROBLEM: {error}" if error else ""))
     out["compare"] = {}
     for attr, vals in values.items():
@@ -141,6 +144,9 @@ def main(argv=None):
     ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                     help="scene builder parameter (one scene only), e.g. --param light=plain for the Cornell "
                          "box with a plain two-sided Emission light (same Cycles reference)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="add-on setting instead of its default (scene.radiosity, in order), e.g. --set quality=PREVIEW "
+                         "or --set auto_patches=500; results then go to scenes_<name>_custom.json")
     ap.add_argument("--max-memory-gb", type=float, default=16.0,
                     help="address-space limit of this process (default 16; 0 = none): a bake that needs more "
                          "fails with MemoryError instead of waking the system's OOM killer")
@@ -155,6 +161,13 @@ def main(argv=None):
             params[k] = v
     if params and len(names) > 1:
         ap.error("--param needs one --scene")
+    overrides = {}
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        try:
+            overrides[k] = json.loads(v)
+        except ValueError:
+            overrides[k] = v
     if args.max_memory_gb > 0:
         import resource
         lim = int(args.max_memory_gb * 2 ** 30)
@@ -162,8 +175,8 @@ def main(argv=None):
     os.makedirs(os.path.join(ROOT, "bench", "results"), exist_ok=True)
     for name in names:
         out = run_scene(name, args.samples, curve=not args.no_curve, params=params,
-                        log=lambda s: print(s, flush=True))
-        path = os.path.join(ROOT, "bench", "results", f"scenes_{name}.json")
+                        log=lambda s: print(s, flush=True), overrides=overrides)
+        path = os.path.join(ROOT, "bench", "results", f"scenes_{name}{'_custom' if overrides else ''}.json")
         with open(path, "w") as f:
             json.dump(out, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
         print(f"wrote {path}")
