@@ -180,8 +180,8 @@ def _as_vertices(vertices):
 
 
 def _as_faces(faces, nv):
-    """Each face as an int64 index array, validated. All faces at once (a 100k-face scene in
-    milliseconds); any problem found sends them through the face-by-face check that names it."""
+    """Each face as an int64 index array, validated. All faces at once (100k faces in about 0.4 s
+    instead of 4-9 s); any problem found sends them through the face-by-face check that names it."""
     try:
         faces = list(faces)
     except TypeError:
