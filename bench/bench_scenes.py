@@ -136,6 +136,19 @@ def run_scene(name, samples, curve=True, params=None, log=print, overrides=None)
     return out
 
 
+def _key_values(items):
+    """{key: value} of KEY=VALUE strings, each value read as JSON where it parses (numbers, true) and
+    kept as a string otherwise (PREVIEW)."""
+    out = {}
+    for kv in items:
+        k, v = kv.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except ValueError:
+            out[k] = v
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="all", choices=SCENE_NAMES + ("all",))
@@ -152,22 +165,9 @@ def main(argv=None):
                          "fails with MemoryError instead of waking the system's OOM killer")
     args = ap.parse_args(argv)
     names = SCENE_NAMES if args.scene == "all" else (args.scene,)
-    params = {}
-    for kv in args.param:
-        k, v = kv.split("=", 1)
-        try:
-            params[k] = json.loads(v)
-        except ValueError:
-            params[k] = v
+    params, overrides = _key_values(args.param), _key_values(args.set)
     if params and len(names) > 1:
         ap.error("--param needs one --scene")
-    overrides = {}
-    for kv in args.set:
-        k, v = kv.split("=", 1)
-        try:
-            overrides[k] = json.loads(v)
-        except ValueError:
-            overrides[k] = v
     if args.max_memory_gb > 0:
         import resource
         lim = int(args.max_memory_gb * 2 ** 30)
