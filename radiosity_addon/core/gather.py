@@ -318,15 +318,14 @@ class Gather:
         corners[back] = corners[back][:, ::-1]
         return point_to_polygon(x, n, corners, self.side_normal[e, s])
 
-    def _near(self, x, n, o, key, rng, samples, seen_B=None, F=None):
+    def _near(self, x, n, o, key, rng, samples, seen_B, F):
         """Exact form factor x visible fraction x radiosity of the near element sides `key` (m,3) =
         (point, element, side); seen_B: (mean radiosity (m,3), its variance (m,), measured (m,)) where
-        the gather's rays saw each side (_near_radiosity); F: their form factors if known. Returns (H (N,3), near share (N,), variance
-        (N,) of its luminance from the sampling, rays cast)."""
+        the gather's rays saw each side (_near_radiosity); F: their unoccluded form factors (_near_sides').
+        Returns (H (N,3), near share (N,), variance (N,) of its luminance from the sampling, rays cast)."""
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
         pn = self.side_normal[e, s]
-        F = self._form_factors(x[q], n[q], e, s) if F is None else F
         y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng))
         ny = np.broadcast_to(pn[:, None], y.shape)
         frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, ny, self.rays, self.rays.eps)
