@@ -1,10 +1,10 @@
 """Form factors "analytic" (exact contour kernel, no occlusion) and "raycast" (kernel x visibility)."""
-import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .. import threads
 from ..sampling import PatchSampler
 from .pairs import PairIntegrator
 
@@ -86,7 +86,7 @@ def pair_form_factors(patches, scale, progress, visibility=None, rays_per_pair=1
             F[s, r] = G / area[s]
         return int(r.size), evals, (i1 - i0) * (P - 1) - (i0 + i1 - 1) * (i1 - i0) // 2   # sum of P-1-i
 
-    workers = workers or min(4, os.cpu_count() or 1)
+    workers = workers or threads.workers()
     total_pairs = P * (P - 1) / 2 or 1
     done = n_pairs = n_evals = 0
     with ThreadPoolExecutor(max_workers=workers) as pool:

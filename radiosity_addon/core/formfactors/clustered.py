@@ -14,11 +14,11 @@ Rows then sum to the fraction of valid rays that reach a receiving side: 1 in a 
 furniture, contacts and self-intersecting meshes, so no light is lost. The sample points, their
 classes and the escaped fraction (sky) are returned for the direct light of the solve.
 """
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .. import threads
 from ..clusters import sample_points, side_normals
 from ..contacts import pocket_irradiance
 from ..lighting import shifted_pattern
@@ -107,7 +107,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         org[i0:i1] = o.reshape(x.shape)
         return i1 - i0
 
-    workers = workers or min(2, os.cpu_count() or 1)
+    workers = workers or threads.workers()
     done = 0
     with ThreadPoolExecutor(max_workers=workers) as pool:
         for k in pool.map(run, blocks):
