@@ -28,6 +28,8 @@ rays_per_patch per patch, far fewer where distant clusters gather many hits.
 """
 import numpy as np
 
+from . import threads
+from .arrays import unique_inverse
 from .clusters import regions
 from .errors import InvalidScene
 from .lighting import exact_columns
@@ -216,7 +218,13 @@ class LinkTransport:
     def _targets(self, idx):
         """Node each hit idx (ascending) links to: the coarsest admissible ancestor of its patch, no
         coarser than its min_depth. Hits are in (row, tree) order, so the hits of one row that
-        share an ancestor are one run and the oracle runs once per run."""
+        share an ancestor are one run and the oracle runs once per run; rows are independent, so
+        chunks of whole rows run in threads."""
+        idx = np.asarray(idx)
+        parts = threads.chunk_map(lambda a, b: self._targets_of(idx[a:b]), len(idx), runs=self.hit_row[idx])
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def _targets_of(self, idx):
         t = self.tree
         P = t.n_patches
         i = self.hit_row[idx].astype(np.int64)
@@ -301,15 +309,25 @@ class LinkTransport:
 
     def _rows(self, X, s, t):
         """(t-s, k) rows s..t-1 of the links times X (n_nodes, k): each row's links are one run
-        (ptr), summed per channel (contiguous columns: 3x faster than bincount over X[c, ch])."""
+        (ptr), summed per channel (contiguous columns: 3x faster than bincount over X[c, ch]);
+        chunks of rows in threads."""
+        X = [np.ascontiguousarray(X[:, ch]) for ch in range(X.shape[1])]
+        ptr = self.ptr
+        # at least MIN_CHUNK links per chunk
+        rows_per_chunk = (t - s) * threads.MIN_CHUNK // max(int(ptr[t] - ptr[s]), 1)
+        parts = threads.chunk_map(lambda a, b: self._rows_of(X, s + a, s + b), t - s, min_chunk=max(1, rows_per_chunk))
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def _rows_of(self, X, s, t):
+        """_rows for X given as its contiguous columns."""
         a, b = self.ptr[s], self.ptr[t]
-        out = np.zeros((t - s, X.shape[1]))
+        out = np.zeros((t - s, len(X)))
         lo = self.ptr[s:t]
         live = self.ptr[s + 1:t + 1] > lo
         if b > a:
             v, c, seg = self.val[a:b], self.col[a:b], lo[live] - a
-            for ch in range(X.shape[1]):
-                out[live, ch] = np.add.reduceat(v * np.ascontiguousarray(X[:, ch])[c], seg)
+            for ch, Xc in enumerate(X):
+                out[live, ch] = np.add.reduceat(v * Xc[c], seg)
         return out
 
     def row_sums(self):
@@ -416,8 +434,7 @@ def symmetric_hits(r, c, v, area):
     P = len(area)
     zeros = np.zeros(len(v))
     key = np.concatenate([r * P + c, c * P + r])
-    uk, inv = np.unique(key, return_inverse=True)
-    inv = inv.ravel()
+    uk, inv = unique_inverse(key)
     fwd = np.bincount(inv, weights=np.concatenate([v, zeros]), minlength=len(uk))
     back = np.bincount(inv, weights=np.concatenate([zeros, v]), minlength=len(uk))
     i, j = uk // P, uk % P
@@ -433,31 +450,42 @@ def balance_links(i, j, val, area, target, iterations=100, tol=1e-5):
     d = np.ones(P)
     order = None if (np.diff(i) >= 0).all() else np.argsort(i, kind="stable")
     ii, jj, vv = (i, j, val) if order is None else (i[order], j[order], val[order])
-    # each row's entries as one run: row sums by reduceat (2x faster than bincount)
+    # each row's entries as one run: row sums by reduceat (2x faster than bincount), chunks of
+    # rows in threads
     seg = np.flatnonzero(np.r_[True, ii[1:] != ii[:-1]]) if len(ii) else np.zeros(0, dtype=np.int64)
     rows = ii[seg]
+    ends = np.r_[seg[1:], len(ii)]
+    min_rows = max(1, len(seg) * threads.MIN_CHUNK // max(len(ii), 1))    # MIN_CHUNK entries
 
-    def row_sums(w):
+    buf = np.empty(len(vv))           # reused: no new pages each iteration
+
+    def row_sums(d):
+        """sum_j vv d[jj] per row."""
+        def part(a, b):
+            lo, hi = seg[a], ends[b - 1]
+            w = buf[lo:hi]
+            np.take(d, jj[lo:hi], out=w, mode="clip")      # ("raise" with out= is 3x slower)
+            np.multiply(w, vv[lo:hi], out=w)
+            return np.add.reduceat(w, seg[a:b] - lo)
         out = np.zeros(P)
         if len(seg):
-            out[rows] = np.add.reduceat(w, seg)
+            out[rows] = np.concatenate(threads.chunk_map(part, len(seg), min_chunk=min_rows))
         return out
-    s = row_sums(vv)
+    s = row_sums(d)
     for _ in range(iterations):
         want = np.where(fixed, target, np.minimum(s, 1.0))
         live = (s > 0) & (want > 0)             # empty rows cannot be scaled
         if not live.any() or np.abs(s - want)[live].max() < tol:
             break
         d *= np.sqrt(np.where((s > 0) & (want > 0), want / np.maximum(s, 1e-30), 1.0))
-        s = d * row_sums(vv * d[jj])
+        s = d * row_sums(d)
     return val * d[i] * d[j]
 
 
 def _merge(r, c, v, n_nodes):
     """Links (row, col, val) with duplicates summed, and the link of each input entry."""
     key = r * n_nodes + c
-    uk, inv = np.unique(key, return_inverse=True)
-    inv = inv.ravel()
+    uk, inv = unique_inverse(key)
     return uk // n_nodes, uk % n_nodes, np.bincount(inv, weights=v, minlength=len(uk)), inv
 
 
