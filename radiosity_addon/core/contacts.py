@@ -127,7 +127,8 @@ class Contacts:
         sc = self.scene
         tol = self.tol
         n = sc.face_normal[sf] * np.where(ss == 1, -1.0, 1.0)[:, None]
-        centre, lo, hi = _face_boxes(sc)
+        self._tables = tables = _face_tables(sc)
+        centre, lo, hi = _face_boxes(sc, tables)
         d = np.einsum("ij,ij->i", n, centre[sf])
         ax = np.abs(n).argmax(axis=1)
         sgn = np.sign(n[np.arange(len(n)), ax])
@@ -180,7 +181,7 @@ class Contacts:
         ok = ((fa != fb) & (np.abs(cd[a] - cd[b]) <= tol) & (np.einsum("ij,ij->i", n[a], n[b]) < -(1 - NORMAL_TOL))
               & (lo[fa] <= hi[fb] + tol).all(axis=1) & (lo[fb] <= hi[fa] + tol).all(axis=1))
         a, b = a[ok], b[ok]
-        twin = _same_polygons(sc, sf[a], sf[b], tol)
+        twin = _same_polygons(sc, sf[a], sf[b], tol, tables)
         a, b = a[~twin], b[~twin]
         if not len(a):
             return _empty()
@@ -189,27 +190,33 @@ class Contacts:
     def _overlaps(self, fa, sa, fb, sb):
         """Clip every triangle pair of the candidate face pairs; pieces in both directions."""
         sc = self.scene
-        tri = sc.face_triangles
-        na = np.array([len(tri[f]) for f in fa])
-        nb = np.array([len(tri[f]) for f in fb])
+        flat, first, n_tri = _flat_triangles(sc)
+        na, nb = n_tri[fa], n_tri[fb]
         pair = np.repeat(np.arange(len(fa)), na * nb)
         k = np.arange(len(pair)) - np.repeat(np.cumsum(na * nb) - na * nb, na * nb)
         ka, kb = k // nb[pair], k % nb[pair]
-        flat, first = _flat_triangles(sc)
         ta = flat[first[fa[pair]] + ka].reshape(-1, 3)
         tb = flat[first[fb[pair]] + kb].reshape(-1, 3)
         A, B = sc.vertices[ta], sc.vertices[tb]                        # (n,3,3)
         f = fa[pair]
         t, b = self._t[f], self._b[f]
 
-        def proj(P):
-            return np.stack([np.einsum("nkj,nj->nk", P, t), np.einsum("nkj,nj->nk", P, b)], axis=2)
-        pa, pb = proj(A), proj(B)
+        def proj(P, axis):                       # (n,3) coordinates along axis (n,3)
+            return P[..., 0] * axis[:, None, 0] + P[..., 1] * axis[:, None, 1] + P[..., 2] * axis[:, None, 2]
+
+        def overlap(p, q):                       # the two triangles' extents overlap along one axis
+            lo = np.maximum(np.minimum(np.minimum(p[:, 0], p[:, 1]), p[:, 2]),
+                            np.minimum(np.minimum(q[:, 0], q[:, 1]), q[:, 2]))
+            hi = np.minimum(np.maximum(np.maximum(p[:, 0], p[:, 1]), p[:, 2]),
+                            np.maximum(np.maximum(q[:, 0], q[:, 1]), q[:, 2]))
+            return hi - lo > 0
+        ua, ub, va, vb = proj(A, t), proj(B, t), proj(A, b), proj(B, b)
         # only triangles whose boxes overlap can overlap by an area (most candidates do not)
-        box = (np.minimum(pa.max(axis=1), pb.max(axis=1)) - np.maximum(pa.min(axis=1), pb.min(axis=1))).min(axis=1) > 0
-        if not box.any():
+        box = np.flatnonzero(overlap(ua, ub) & overlap(va, vb))
+        if not box.size:
             return _empty()
-        pa, pb, pair, f = pa[box], pb[box], pair[box], f[box]
+        pa, pb = np.stack([ua[box], va[box]], axis=2), np.stack([ub[box], vb[box]], axis=2)
+        pair, f = pair[box], f[box]
         poly, cnt = clip_polygons(pb, np.full(len(pb), 3), pa)
         area = np.abs(polygon_area(poly, cnt))
         ref = np.minimum(np.abs(polygon_area(pa, np.full(len(pa), 3))), np.abs(polygon_area(pb, np.full(len(pb), 3))))
@@ -218,8 +225,8 @@ class Contacts:
             return _empty()
         poly, cnt, pair, f = poly[keep], cnt[keep], pair[keep], f[keep]
         # 3-D corners of each piece on face a's plane, then the same piece in face b's frame
-        offset = np.einsum("ij,ij->i", sc.vertices[np.array([sc.faces[x][0] for x in f], dtype=np.int64)],
-                           sc.face_normal[f])
+        first_vertex = self._tables[3]
+        offset = np.einsum("ij,ij->i", sc.vertices[first_vertex[f]], sc.face_normal[f])
         P3 = (poly[..., :1] * self._t[f][:, None] + poly[..., 1:] * self._b[f][:, None]
               + offset[:, None, None] * sc.face_normal[f][:, None])
         g = fb[pair]
@@ -257,40 +264,57 @@ class Contacts:
         return pe, ps
 
 
-def _same_polygons(scene, f, g, tol):
+def _same_polygons(scene, f, g, tol, face_tables):
     """(len(f),) bool: faces f[i] and g[i] have the same corners (any order): one face modelled back
-    to back with its copy (a two-sided sheet), not two objects touching."""
+    to back with its copy (a two-sided sheet), not two objects touching. face_tables: _face_tables'."""
     out = np.zeros(len(f), dtype=bool)
-    nf = np.array([len(scene.faces[x]) for x in f], dtype=np.int64)
-    ng = np.array([len(scene.faces[x]) for x in g], dtype=np.int64)
+    sizes, rows, tables, _ = face_tables
+    nf, ng = sizes[f], sizes[g]
     for k in np.unique(nf[nf == ng]):
         sel = np.flatnonzero((nf == k) & (ng == k))
-        P = scene.vertices[np.array([scene.faces[x] for x in f[sel]], dtype=np.int64)]      # (m,k,3)
-        Q = scene.vertices[np.array([scene.faces[x] for x in g[sel]], dtype=np.int64)]
+        P = scene.vertices[tables[k][rows[f[sel]]]]                                      # (m,k,3)
+        Q = scene.vertices[tables[k][rows[g[sel]]]]
         d = np.linalg.norm(P[:, :, None] - Q[:, None], axis=3)                            # (m,k,k)
         out[sel] = (d.min(axis=2) <= tol).all(axis=1) & (d.min(axis=1) <= tol).all(axis=1)
     return out
 
 
-def _face_boxes(scene):
+def _face_tables(scene):
+    """(sizes (F,), rows (F,), {k: (F_k,k) vertex indices}, first vertex (F,)): face f's corners
+    are tables[sizes[f]][rows[f]]."""
+    nf = scene.n_faces
+    sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=nf)
+    rows = np.zeros(nf, dtype=np.int64)
+    first = np.zeros(nf, dtype=np.int64)
+    tables = {}
+    for k in np.unique(sizes):
+        fs = np.flatnonzero(sizes == k)
+        rows[fs] = np.arange(len(fs))
+        tables[int(k)] = np.array([scene.faces[f] for f in fs], dtype=np.int64).reshape(len(fs), int(k))
+        first[fs] = tables[int(k)][:, 0]
+    return sizes, rows, tables, first
+
+
+def _face_boxes(scene, face_tables):
     """(centre, lo, hi) (F,3) of every face's vertices, batched over faces of one vertex count."""
     nf = scene.n_faces
     centre, lo, hi = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros((nf, 3))
-    sizes = np.fromiter((len(f) for f in scene.faces), dtype=np.int64, count=nf)
-    for k in np.unique(sizes):
+    sizes, rows, tables, _ = face_tables
+    for k, table in tables.items():
         fs = np.flatnonzero(sizes == k)
-        v = scene.vertices[np.array([scene.faces[f] for f in fs], dtype=np.int64)]       # (m,k,3)
+        v = scene.vertices[table]                                                        # (m,k,3)
         centre[fs], lo[fs], hi[fs] = v.mean(axis=1), v.min(axis=1), v.max(axis=1)
     return centre, lo, hi
 
 
 def _flat_triangles(scene):
-    """((T,3) vertex indices of every face's triangles, (n_faces,) index of each face's first)."""
+    """((T,3) vertex indices of every face's triangles, (F,) index of each face's first, (F,)
+    each face's triangle count)."""
     tri = scene.face_triangles
-    counts = np.array([len(t) for t in tri], dtype=np.int64)
+    counts = np.fromiter((len(t) for t in tri), dtype=np.int64, count=len(tri))
     flat = np.concatenate([np.asarray(t, dtype=np.int64).reshape(-1, 3) for t in tri]) if len(tri) else \
         np.zeros((0, 3), dtype=np.int64)
-    return flat, np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    return flat, np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64), counts
 
 
 def pocket_irradiance(scene, faces, sides, partner_faces, partner_sides):
