@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import threads
 from .arrays import row_ids
 from .clusters import regions
 from .errors import InvalidScene
@@ -92,15 +93,21 @@ def gather_points(mesh, eps, flip=False, probe=None):
 def probe_signature(rays, points, normals, reach):
     """(N,) int: a code of what PROBE_DIRECTIONS short rays (length `reach`) from each point see:
     the element side each one reaches first within reach, -2 for the back of a one-sided face, -1
-    for nothing. Equal codes: the points see the same surroundings."""
+    for nothing. Equal codes: the points see the same surroundings. Chunks of points in threads."""
+    code = threads.chunk_map(lambda a, b: _probe_codes(rays, points[a:b], normals[a:b], reach[a:b]), len(points),
+                             min_chunk=4096)
+    return row_ids(*np.concatenate(code).T)
+
+
+def _probe_codes(rays, points, normals, reach):
+    """(N, len(PROBE_DIRECTIONS)) int: probe_signature's code of each ray."""
     t, b = tangent_frames(normals)
     d = (PROBE_DIRECTIONS[None, :, :1] * t[:, None] + PROBE_DIRECTIONS[None, :, 1:2] * b[:, None]
          + PROBE_DIRECTIONS[None, :, 2:] * normals[:, None])                    # (N,k,3)
     k = d.shape[1]
     o = np.repeat(points + rays.eps * normals, k, axis=0)
     e, s, dist, lost = rays.first_hit(o, d.reshape(-1, 3))
-    code = np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
-    return row_ids(*code.T)
+    return np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
 
 
 def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None):

@@ -10,8 +10,11 @@ light_signature() probes every element side at its centre, cheaply:
 clusters.cluster() then groups only element sides with the same signature, so a patch straddling a
 box's footprint splits along it while a plain wall keeps its coarse patches.
 """
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
+from . import threads
 from .clusters import existing_sides, side_normals, single
 from .lighting import LUMINANCE, bright_emitters, light_irradiance
 from .lights import Sky
@@ -20,7 +23,7 @@ from .sampling import cosine_directions, to_world
 PROBE_RAYS = 16
 DIRECT_STEP = 1.0        # log2 units: bins of a factor 2
 DIRECT_RANGE = 8         # bins below the brightest side; darker sides share the darkest bin
-BLOCK = 65536
+BLOCK = 32768            # element sides per block (blocks run in threads)
 
 
 def light_signature(scene, elements, rays, size, seed=0):
@@ -33,20 +36,24 @@ def light_signature(scene, elements, rays, size, seed=0):
     emitters, _ = bright_emitters(scene, elements, single(scene, elements))
     lights = [light for light in scene.lights if not isinstance(light, Sky)]
     sky = any(isinstance(light, Sky) for light in scene.lights)
-    rng = np.random.default_rng([seed, 31])
     lum = np.zeros(len(e))
     close = np.zeros(len(e))
     escape = np.zeros(len(e))
-    for a in range(0, len(e), BLOCK):
-        sl = slice(a, min(len(e), a + BLOCK))
+
+    def probe(a, b):
+        # each block its own stream (keyed by its start): the same signature in any thread order
+        sl, rng = slice(a, b), np.random.default_rng([seed, 31, a])
         if lights or emitters:
             D, _, _ = light_irradiance(x[sl], n[sl], o[sl], lights, emitters, rays, rng, 4)
             lum[sl] = D @ LUMINANCE
-        d = to_world(cosine_directions(len(x[sl]), PROBE_RAYS, rng), n[sl])
+        d = to_world(cosine_directions(b - a, PROBE_RAYS, rng), n[sl])
         k = d.shape[1]
         he, _, t, _ = rays.first_hit(np.repeat(o[sl], k, axis=0), d.reshape(-1, 3))
         close[sl] = ((he >= 0) & (t < size)).reshape(-1, k).mean(axis=1)
         escape[sl] = (he < 0).reshape(-1, k).mean(axis=1)
+    blocks = [(a, min(len(e), a + BLOCK)) for a in range(0, len(e), BLOCK)]
+    with ThreadPoolExecutor(max_workers=threads.workers()) as pool:
+        list(pool.map(lambda ab: probe(*ab), blocks))
     top = lum.max() if len(lum) else 0.0
     if top > 0:
         level = np.floor(np.log2(np.maximum(lum, 1e-300) / top) / DIRECT_STEP)
