@@ -29,12 +29,12 @@ A point lying on the front of another surface it touches at an angle (a sphere's
 has its rays into that surface's plane hit that surface at once. A point is *invalid* when more than half of its rays
 reach the back of one-sided faces: it lies inside an object, and its value means nothing.
 """
-import os
 import zlib
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from . import threads
 from .clusters import side_normals
 from .contacts import pocket_irradiance
 from .formfactors.clustered import BURIED
@@ -89,6 +89,7 @@ class Gather:
         self.target_error, self.max_rays = float(target_error), int(max_rays)
         c = elements.corners
         self.diameter = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
+        self.reach = np.linalg.norm(c - elements.centroid[:, None], axis=2).max(axis=1)   # centroid to corners
         self.side_normal = side_normals(elements)
         self.near_index = SphereIndex(elements.centroid, NEAR_FACTOR * self.diameter)
         self.has_back = scene.two_sided[elements.face]
@@ -113,7 +114,7 @@ class Gather:
         error = np.zeros(N)
         todo, K, level = np.arange(N), self.gather_rays, 0
         counts = []
-        workers = workers or min(2, os.cpu_count() or 1)
+        workers = workers or threads.workers()
         while todo.size:
             block = max(16, BLOCK * self.gather_rays // K)
             blocks = [(b, todo[s:s + block]) for b, s in enumerate(range(0, todo.size, block))]
@@ -277,10 +278,16 @@ class Gather:
             # sides wholly below the point's horizon have a zero form factor (the neighbours on a
             # convex surface, the floor under a rug): nothing to gather, no visibility to sample
             k = np.flatnonzero(ok)
-            above = np.einsum("nkj,nj->nk", el.corners[e[k]] - x[q[k], None], n[q[k]]) > 0
-            ok[k[~above.any(axis=1)]] = False
+            top = np.einsum("nkj,nj->nk", el.corners[e[k]] - x[q[k], None], n[q[k]]).max(axis=1)
             # sides that fill less than NEAR_MIN_FF of the hemisphere are left to the rays (half
-            # the near sides, 0.75% of the hemisphere on average in the furnished room)
+            # the near sides, 0.75% of the hemisphere on average in the furnished room). A bound
+            # first: cos at the side = |h| / r, cos at the point <= top / r (its highest corner),
+            # so F <= A |h| top / (pi r_min^4), r_min >= max(|x - c| - reach, |h|); it rules out a
+            # third of the candidates there without their contour integral
+            D = np.linalg.norm(x[q[k]] - el.centroid[e[k]], axis=1)
+            r_min = np.maximum(D - self.reach[e[k]], np.abs(h[k]))
+            bound = el.area[e[k]] * np.abs(h[k]) * top / (np.pi * np.maximum(r_min, 1e-300) ** 4)
+            ok[k[(top <= 0) | (bound < NEAR_MIN_FF)]] = False
             k = np.flatnonzero(ok)
             F = self._form_factors(x[q[k]], n[q[k]], e[k], s[k])
             ok[k[F < NEAR_MIN_FF]] = False
