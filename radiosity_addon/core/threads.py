@@ -20,10 +20,11 @@ def workers():
     return max(1, min(MAX_WORKERS, os.cpu_count() or 1))
 
 
-def split(n, runs=None, min_chunk=MIN_CHUNK):
+def split(n, runs=None, min_chunk=None):
     """[(start, stop)] covering range(n) in up to workers() chunks of about equal size, at least
-    min_chunk each. runs: (n,) sorted keys whose runs of equal values must not be cut (each cut
+    min_chunk (default MIN_CHUNK) each. runs: (n,) sorted keys whose runs of equal values must not be cut (each cut
     moves back to the start of its run)."""
+    min_chunk = MIN_CHUNK if min_chunk is None else min_chunk
     parts = max(1, min(workers(), n // max(min_chunk, 1)))
     cuts = [n * k // parts for k in range(1, parts)]
     if runs is not None and cuts:
@@ -33,7 +34,7 @@ def split(n, runs=None, min_chunk=MIN_CHUNK):
     return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a] or [(0, n)]
 
 
-def chunk_map(fn, n, runs=None, min_chunk=MIN_CHUNK):
+def chunk_map(fn, n, runs=None, min_chunk=None):
     """[fn(start, stop) for each chunk of split(n, runs, min_chunk)], in threads when there are
     several chunks; in chunk order."""
     chunks = split(n, runs, min_chunk)

@@ -1,7 +1,8 @@
 """The core's array and geometry helpers against brute force: what the fast paths must give."""
 import numpy as np
 
-from radiosity_addon.core.arrays import row_ids
+from radiosity_addon.core import threads
+from radiosity_addon.core.arrays import row_ids, unique_inverse
 from radiosity_addon.core.hierarchy import balance_links
 from radiosity_addon.core.sampling import clipped_quad_points, quad_points
 from radiosity_addon.core.scene import _faces_at_once, _faces_one_by_one
@@ -76,3 +77,53 @@ def test_balance_links_keeps_reciprocity_and_meets_the_targets():
     # the entries in any order: the same values
     p = rng.permutation(len(i))
     assert np.allclose(balance_links(i[p], j[p], F[i, j][p], area, target, iterations=2000, tol=1e-10), v[p])
+
+
+def test_balance_links_in_chunks_is_the_same_as_whole(monkeypatch):
+    rng = np.random.default_rng(8)
+    P = 300
+    area = rng.random(P) + 0.5
+    G = rng.random((P, P)) * (rng.random((P, P)) < 0.2)
+    G = G + G.T
+    F = G / area[:, None] / G.sum(axis=1, keepdims=True).max() * 0.9
+    i, j = np.nonzero(F)
+    target = np.where(rng.random(P) < 0.5, 0.8, np.nan)
+    whole = balance_links(i, j, F[i, j], area, target)
+    monkeypatch.setattr(threads, "MIN_CHUNK", 100)
+    assert len(threads.split(len(i), runs=i)) > 1
+    assert np.array_equal(balance_links(i, j, F[i, j], area, target), whole)
+
+
+def test_unique_inverse_is_numpys_unique():
+    rng = np.random.default_rng(5)
+    for key in (rng.integers(0, 50_000, 1_500_000),                 # many repeats across the median
+                np.full(1_200_000, 7), rng.integers(0, 2 ** 40, 1_100_000)):
+        uk, inv = unique_inverse(key)
+        want_uk, want_inv = np.unique(key, return_inverse=True)
+        assert np.array_equal(uk, want_uk) and np.array_equal(inv, want_inv.ravel())
+
+
+def test_split_covers_the_range_and_cuts_only_between_runs(monkeypatch):
+    monkeypatch.setattr(threads, "MAX_WORKERS", 4)
+    monkeypatch.setattr(threads.os, "cpu_count", lambda: 4)
+    runs = np.repeat(np.arange(50), np.random.default_rng(6).integers(1, 9, 50))
+    chunks = threads.split(len(runs), runs=runs, min_chunk=1)
+    assert len(chunks) > 1 and chunks[0][0] == 0 and chunks[-1][1] == len(runs)
+    assert all(a[1] == b[0] for a, b in zip(chunks[:-1], chunks[1:]))
+    assert all(runs[s] != runs[s - 1] for s, _ in chunks[1:])
+    assert threads.split(10, min_chunk=100) == [(0, 10)]
+    assert threads.chunk_map(lambda a, b: b - a, len(runs), runs=runs, min_chunk=1) == [b - a for a, b in chunks]
+
+
+def test_link_transport_in_chunks_is_the_same_as_whole(monkeypatch):
+    from radiosity_addon.core import bake
+    from radiosity_addon.core.scenes import cornell_box
+    result = bake(cornell_box()[0], patch_size=0.1, transport="hierarchical")
+    T = result.transport
+    B = np.random.default_rng(7).random((len(T), 3))
+    whole = T._targets(np.arange(len(T.hit_row))), T.matvec(B)
+    monkeypatch.setattr(threads, "MIN_CHUNK", 64)
+    assert len(threads.split(len(T.hit_row), runs=T.hit_row)) > 1
+    chunked = T._targets(np.arange(len(T.hit_row))), T.matvec(B)
+    assert np.array_equal(whole[0], T.hit_target) and np.array_equal(chunked[0], whole[0])
+    assert np.array_equal(chunked[1], whole[1])
