@@ -74,7 +74,15 @@ def side_normals(elements):
 
 
 def regions(scene):
-    """(F,) label of each face's connected region (faces sharing a vertex)."""
+    """(F,) label of each face's connected region (faces sharing a vertex); computed once per
+    scene (its faces do not change)."""
+    cached = getattr(scene, "_regions", None)
+    if cached is None or len(cached) != scene.n_faces:
+        cached = scene._regions = _regions(scene)
+    return cached
+
+
+def _regions(scene):
     sizes = np.array([len(f) for f in scene.faces])
     face_of = np.repeat(np.arange(scene.n_faces), sizes)
     verts = np.concatenate(scene.faces)

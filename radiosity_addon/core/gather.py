@@ -41,7 +41,7 @@ from .formfactors.clustered import BURIED
 from .formfactors.kernel import point_to_polygon
 from .lighting import LUMINANCE, light_irradiance, shifted_pattern, visible_ratio
 from .lights import Sky
-from .sampling import clipped_quad_points, cosine_directions, quad_points, to_world
+from .sampling import clipped_quad_points, cosine_directions, quad_split, to_world
 from .spatial import SphereIndex
 from .tracing import dot
 
@@ -90,6 +90,7 @@ class Gather:
         c = elements.corners
         self.diameter = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
         self.reach = np.linalg.norm(c - elements.centroid[:, None], axis=2).max(axis=1)   # centroid to corners
+        self.split = quad_split(c)
         self.side_normal = side_normals(elements)
         self.near_index = SphereIndex(elements.centroid, NEAR_FACTOR * self.diameter)
         self.has_back = scene.two_sided[elements.face]
@@ -333,7 +334,7 @@ class Gather:
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
         pn = self.side_normal[e, s]
-        y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng))
+        y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng), self.split[e])
         ny = np.broadcast_to(pn[:, None], y.shape)
         frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, ny, self.rays, self.rays.eps)
         seen = F * frac

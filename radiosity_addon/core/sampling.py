@@ -113,15 +113,21 @@ class PatchSampler:
         return t[:, 0:3] + np.where(first, b1 * t[:, 3:6] + b2 * t[:, 6:9], b1 * t[:, 6:9] + b2 * t[:, 9:12])
 
 
-def quad_points(corners, u):
-    """Area-uniform points (...,3) on planar quads / triangles `corners` (...,4,3) for uniforms
-    u (...,2), broadcast together. u[...,0] picks one of the two triangles along the 0-2 diagonal
-    in proportion to its area and then a radius (square-root map), u[...,1] the position across,
-    so stratified u give stratified points."""
+def quad_split(corners):
+    """(...,) share of each quad's area (...,4,3) in its first triangle (0, 1, 2)."""
     c = corners
     a1 = np.linalg.norm(np.cross(c[..., 1, :] - c[..., 0, :], c[..., 2, :] - c[..., 0, :]), axis=-1)
     a2 = np.linalg.norm(np.cross(c[..., 2, :] - c[..., 0, :], c[..., 3, :] - c[..., 0, :]), axis=-1)
-    split = a1 / (a1 + a2)
+    return a1 / (a1 + a2)
+
+
+def quad_points(corners, u, split=None):
+    """Area-uniform points (...,3) on planar quads / triangles `corners` (...,4,3) for uniforms
+    u (...,2), broadcast together. u[...,0] picks one of the two triangles along the 0-2 diagonal
+    in proportion to its area and then a radius (square-root map), u[...,1] the position across,
+    so stratified u give stratified points. split: quad_split(corners), if known."""
+    c = corners
+    split = quad_split(c) if split is None else split
     w = u[..., 0]
     first = w < split
     r1 = np.where(first, w / np.maximum(split, 1e-300), (w - split) / np.maximum(1 - split, 1e-300))
@@ -154,14 +160,15 @@ def clip_to_halfspace(corners, x, n):
     return out[:, :5], np.minimum(cnt, 5)
 
 
-def clipped_quad_points(corners, x, n, u):
+def clipped_quad_points(corners, x, n, u, split=None):
     """Area-uniform points (N,S,3) on the part of each quad / triangle (N,4,3) in front of the
     point x (N,3) with normal n, for uniforms u (N,S,2) (stratified u give stratified points);
     where nothing is in front, on the whole quad. Samples spent behind a receiver's horizon would
     carry no weight, so an element that straddles the horizon is sampled where it can be seen.
-    Only the quads that straddle it are clipped (the others are sampled whole: the same points)."""
+    Only the quads that straddle it are clipped (the others are sampled whole: the same points).
+    split: (N,) quad_split(corners), if known."""
     corners = np.asarray(corners, dtype=np.float64)
-    out = quad_points(corners[:, None], u)
+    out = quad_points(corners[:, None], u, None if split is None else split[:, None])
     h = np.einsum("nkj,nj->nk", corners - x[:, None], n)
     cut = np.flatnonzero((h < 0).any(axis=1) & (h >= 0).any(axis=1))
     if cut.size:

@@ -6,6 +6,7 @@ chunks instead of 8.0 s in one. Each chunk computes exactly what the whole would
 the same to the bit); only work on at least MIN_CHUNK items is split.
 """
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -22,8 +23,8 @@ def workers():
 
 def split(n, runs=None, min_chunk=None):
     """[(start, stop)] covering range(n) in up to workers() chunks of about equal size, at least
-    min_chunk (default MIN_CHUNK) each. runs: (n,) sorted keys whose runs of equal values must not be cut (each cut
-    moves back to the start of its run)."""
+    min_chunk (default MIN_CHUNK) each. runs: (n,) sorted keys whose runs of equal values must not
+    be cut (each cut moves back to the start of its run)."""
     min_chunk = MIN_CHUNK if min_chunk is None else min_chunk
     parts = max(1, min(workers(), n // max(min_chunk, 1)))
     cuts = [n * k // parts for k in range(1, parts)]
@@ -34,11 +35,30 @@ def split(n, runs=None, min_chunk=None):
     return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a] or [(0, n)]
 
 
+_pool = None
+_pool_lock = threading.Lock()
+_local = threading.local()
+
+
+def _mark_worker():
+    _local.worker = True
+
+
+def _shared_pool():
+    """One pool for every chunk_map (starting threads for each call cost 1 s in the furnished room)."""
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            _pool = ThreadPoolExecutor(max_workers=MAX_WORKERS, thread_name_prefix="radiosity",
+                                       initializer=_mark_worker)
+        return _pool
+
+
 def chunk_map(fn, n, runs=None, min_chunk=None):
     """[fn(start, stop) for each chunk of split(n, runs, min_chunk)], in threads when there are
-    several chunks; in chunk order."""
+    several chunks; in chunk order. Called from one of its own threads, it runs the chunks there
+    (a pool waiting on itself would never finish)."""
     chunks = split(n, runs, min_chunk)
-    if len(chunks) == 1:
-        return [fn(*chunks[0])]
-    with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
-        return list(pool.map(lambda c: fn(*c), chunks))
+    if len(chunks) == 1 or getattr(_local, "worker", False):
+        return [fn(*c) for c in chunks]
+    return list(_shared_pool().map(lambda c: fn(*c), chunks))
