@@ -92,6 +92,9 @@ class Gather:
         self.reach = np.linalg.norm(c - elements.centroid[:, None], axis=2).max(axis=1)   # centroid to corners
         self.split = quad_split(c)
         self.side_normal = side_normals(elements)
+        # (2E,3) rows element * 2 + side, for np.take
+        self._side_rows = np.ascontiguousarray(side_radiosity, dtype=np.float64).reshape(-1, 3)
+        self._normal_rows = self.side_normal.reshape(-1, 3)
         self.near_index = SphereIndex(elements.centroid, NEAR_FACTOR * self.diameter)
         self.has_back = scene.two_sided[elements.face]
         self.rays_cast = 0
@@ -169,9 +172,10 @@ class Gather:
         o, off = self.rays.lift(xf, lift[free])                            # wedges lift less
         d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
         K = d.shape[1]
-        he, hs, tt, hl = self.rays.first_hit(np.repeat(o, K, axis=0), d.reshape(-1, 3), np.repeat(off, K))
-        cast += he.size
         q = np.repeat(np.arange(free.size), K)
+        oK = np.take(o, q, axis=0)                      # each ray's origin (np.repeat holds the GIL)
+        he, hs, tt, hl = self.rays.first_hit(oK, d.reshape(-1, 3), np.take(off, q))
+        cast += he.size
         e = np.maximum(he, 0)
         hit = (he >= 0) & ~hl
         emitter = hit & self.emitting_side[e, hs]
@@ -197,7 +201,7 @@ class Gather:
         near = hit & (code[pos] == ray_code) if len(code) else np.zeros(len(q), dtype=bool)
         far = hit & ~near
         value = np.zeros((len(q), 3))                         # what each ray of the far part brings
-        value[far] = self.side_radiosity[he[far], hs[far]]
+        value[far] = np.take(self._side_rows, 2 * he[far] + hs[far], axis=0)
         if self.sky is not None:
             value[he < 0] = np.pi * self.sky
         counted = ~(near | emitter)
@@ -218,8 +222,7 @@ class Gather:
         L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
         Hn = np.zeros((free.size, 3))
         if len(key):
-            seen_B, c = self._near_radiosity(code, ray_code, near, np.repeat(o, K, axis=0), d.reshape(-1, 3), tt, he,
-                                             hs, rng)
+            seen_B, c = self._near_radiosity(code, ray_code, near, oK, d.reshape(-1, 3), tt, he, hs, rng)
             cast += c
             Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B,
                                               near_ff)
@@ -268,7 +271,10 @@ class Gather:
         side's plane at an angle (coplanar surfaces are contacts.py's)."""
         el = self.elements
         q, e = self.near_index.within(x)
-        h = dot(x[q] - el.centroid[e], el.normal[e])
+        # rows by np.take: 2-3x faster than fancy indexing for (n,3) rows, and it threads better
+        xq = np.take(x, q, axis=0)
+        d = xq - np.take(el.centroid, e, axis=0)
+        h = dot(d, np.take(el.normal, e, axis=0))
         s = np.where(h > 0, 0, 1)
         # a point in (or within eps of) an element's plane does not see it: it lies on it, or on
         # a surface touching it (contacts cover that, or the touched sides below)
@@ -279,18 +285,20 @@ class Gather:
             # sides wholly below the point's horizon have a zero form factor (the neighbours on a
             # convex surface, the floor under a rug): nothing to gather, no visibility to sample
             k = np.flatnonzero(ok)
-            top = np.einsum("nkj,nj->nk", el.corners[e[k]] - x[q[k], None], n[q[k]]).max(axis=1)
+            xk, nk, ck = np.take(xq, k, axis=0), np.take(n, q[k], axis=0), np.take(el.corners, e[k], axis=0)
+            top = np.einsum("nkj,nj->nk", ck - xk[:, None], nk).max(axis=1)
             # sides that fill less than NEAR_MIN_FF of the hemisphere are left to the rays (half
             # the near sides, 0.75% of the hemisphere on average in the furnished room). A bound
             # first: cos at the side = |h| / r, cos at the point <= top / r (its highest corner),
             # so F <= A |h| top / (pi r_min^4), r_min >= max(|x - c| - reach, |h|); it rules out a
             # third of the candidates there without their contour integral
-            D = np.linalg.norm(x[q[k]] - el.centroid[e[k]], axis=1)
-            r_min = np.maximum(D - self.reach[e[k]], np.abs(h[k]))
-            bound = el.area[e[k]] * np.abs(h[k]) * top / (np.pi * np.maximum(r_min, 1e-300) ** 4)
-            ok[k[(top <= 0) | (bound < NEAR_MIN_FF)]] = False
-            k = np.flatnonzero(ok)
-            F = self._form_factors(x[q[k]], n[q[k]], e[k], s[k])
+            hk = np.abs(h[k])
+            r_min = np.maximum(np.linalg.norm(np.take(d, k, axis=0), axis=1) - self.reach[e[k]], hk)
+            bound = el.area[e[k]] * hk * top / (np.pi * np.maximum(r_min, 1e-300) ** 4)
+            live = (top > 0) & (bound >= NEAR_MIN_FF)
+            ok[k[~live]] = False
+            k, xk, nk, ck = k[live], xk[live], nk[live], ck[live]
+            F = self._form_factors(xk, nk, e[k], s[k], ck)
             ok[k[F < NEAR_MIN_FF]] = False
             F = F[F >= NEAR_MIN_FF]
         code = q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok]
@@ -319,9 +327,10 @@ class Gather:
             te[q[inside]], ts[q[inside]] = e[inside], s[inside]
         return code, F, te, ts
 
-    def _form_factors(self, x, n, e, s):
-        """(m,) exact unoccluded form factors from points x (m,3), normals n to element sides (e, s)."""
-        corners = self.elements.corners[e]
+    def _form_factors(self, x, n, e, s, corners=None):
+        """(m,) exact unoccluded form factors from points x (m,3), normals n to element sides (e, s);
+        corners: the elements' corners (m,4,3) if already at hand (changed here)."""
+        corners = self.elements.corners[e] if corners is None else corners
         back = s == 1
         corners[back] = corners[back][:, ::-1]
         return point_to_polygon(x, n, corners, self.side_normal[e, s])
@@ -333,12 +342,14 @@ class Gather:
         Returns (H (N,3), near share (N,), variance (N,) of its luminance from the sampling, rays cast)."""
         el = self.elements
         q, e, s = key[:, 0], key[:, 1], key[:, 2]
-        pn = self.side_normal[e, s]
-        y = clipped_quad_points(el.corners[e], x[q], n[q], shifted_pattern(len(key), samples, rng), self.split[e])
+        pn = np.take(self._normal_rows, 2 * e + s, axis=0)
+        xq, nq = np.take(x, q, axis=0), np.take(n, q, axis=0)
+        y = clipped_quad_points(np.take(el.corners, e, axis=0), xq, nq, shifted_pattern(len(key), samples, rng),
+                                self.split[e])
         ny = np.broadcast_to(pn[:, None], y.shape)
-        frac, fvar, cast = visible_ratio(x[q], n[q], o[q], y, ny, self.rays, self.rays.eps)
+        frac, fvar, cast = visible_ratio(xq, nq, np.take(o, q, axis=0), y, ny, self.rays, self.rays.eps)
         seen = F * frac
-        B = self.side_radiosity[e, s]
+        B = np.take(self._side_rows, 2 * e + s, axis=0)
         var_b = np.zeros(len(key))
         if seen_B is not None:      # the radiosity where the rays saw these sides (where measured)
             mean_B, var_mean, ok = seen_B

@@ -56,7 +56,7 @@ class SphereIndex:
             j = np.repeat(start[pos] - first, rep) + np.arange(int(rep.sum()))
             q = np.repeat(q, rep)
             s = idx[j]
-            d = points[q] - self.centres[s]
+            d = np.take(points, q, axis=0) - np.take(self.centres, s, axis=0)
             ok = np.einsum("ij,ij->i", d, d) < self.radii[s] ** 2
             qs.append(q[ok])
             ss.append(s[ok])

@@ -110,7 +110,7 @@ class ElementRays:
         t = t + off
         hit = prim >= 0
         e = np.where(hit, self.owner[np.maximum(prim, 0)], -1)
-        side = (dot(directions, self.normal[np.maximum(e, 0)]) > 0).astype(np.int64)
+        side = (dot(directions, np.take(self.normal, np.maximum(e, 0), axis=0)) > 0).astype(np.int64)
         lost = hit & (side == 1) & ~self.two_sided[np.maximum(e, 0)]
         if lost.any():
             k = np.flatnonzero(lost)
