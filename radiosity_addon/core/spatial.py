@@ -45,7 +45,7 @@ class SphereIndex:
             # (radius <= size) in a cell one size or more away cannot reach the point
             gap = np.where(_OFFSETS[None] < 0, f[:, None], np.where(_OFFSETS[None] > 0, 1.0 - f[:, None], 0.0))
             q, o = np.nonzero(np.einsum("nkj,nkj->nk", gap, gap) < 1.0)
-            probe = _hash(cell.astype(np.int64)[q] + _OFFSETS[o])
+            probe = _hash(np.take(cell.astype(np.int64), q, axis=0) + np.take(_OFFSETS, o, axis=0))
             pos = np.minimum(np.searchsorted(cells, probe), len(cells) - 1)
             hit = cells[pos] == probe
             q, pos = q[hit], pos[hit]
@@ -57,7 +57,7 @@ class SphereIndex:
             q = np.repeat(q, rep)
             s = idx[j]
             d = np.take(points, q, axis=0) - np.take(self.centres, s, axis=0)
-            ok = np.einsum("ij,ij->i", d, d) < self.radii[s] ** 2
+            ok = np.einsum("ij,ij->i", d, d) < np.take(self.radii, s) ** 2
             qs.append(q[ok])
             ss.append(s[ok])
         if not qs:
