@@ -3,11 +3,16 @@ point irradiance (lighting.light_irradiance), plus the sky through the patch's e
 
 Returns irradiance in W/m^2 per patch; see lighting.py for the light models and their sampling.
 """
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
+from . import threads
 from .hemisphere import cosine_sample
 from .lighting import light_irradiance
 from .lights import Sky
+
+BLOCK = 16384          # sample points per block of patch_direct
 
 
 def hemisphere_probe(patches, tracer, tri_owner, eps, n_rays, rng):
@@ -29,7 +34,19 @@ def patch_direct(lights, emitters, points, normals, weights, rays, rng, samples,
     if live.any() and (emitters or any(not isinstance(l, Sky) for l in lights)):
         x = points[live]
         n = normals[live]
-        h, _, cast = light_irradiance(x, n, x + rays.eps * n, lights, emitters, rays, rng, samples)
+        # blocks of a fixed size, each its own stream drawn from rng, in threads: the same values
+        # whatever the number of cores
+        blocks = [(a, min(len(x), a + BLOCK)) for a in range(0, len(x), BLOCK)]
+        seeds = rng.integers(0, 2 ** 63 - 1, size=len(blocks))
+
+        def run(k):
+            a, b = blocks[k]
+            return light_irradiance(x[a:b], n[a:b], x[a:b] + rays.eps * n[a:b], lights, emitters, rays,
+                                    np.random.default_rng(seeds[k]), samples)
+        with ThreadPoolExecutor(max_workers=threads.workers()) as pool:
+            parts = list(pool.map(run, range(len(blocks))))
+        h = np.concatenate([p[0] for p in parts])
+        cast = sum(p[2] for p in parts)
         row = np.broadcast_to(np.arange(P)[:, None], (P, S))[live]
         w = weights[live]
         H = np.stack([np.bincount(row, weights=h[:, c] * w, minlength=P) for c in range(3)], axis=1)
