@@ -24,6 +24,28 @@ def test_same_seed_same_result(box, method):
     np.testing.assert_allclose(a.face_radiosity, c.face_radiosity, rtol=noise, atol=0.03)
 
 
+@pytest.mark.parametrize("transport", ["dense", "hierarchical"])
+def test_the_same_values_on_one_thread_as_on_several(box, transport, monkeypatch):
+    """Threads split work, never its random streams: a bake and its gather read the same on a
+    machine with one core (threads.MAX_WORKERS = 1) as with several, to the bit."""
+    from radiosity_addon.core import threads
+    from .builders import random_face_points
+    scene, _ = box
+    lit = Scene(scene.vertices, scene.faces, scene.reflectance, scene.emission,
+                lights=[PointLight((0.278, 0.5, 0.28), (30.0, 30.0, 30.0), radius=0.02)])
+    monkeypatch.setattr(threads, "MIN_CHUNK", 64)                 # chunk even this small scene
+
+    def run():
+        r = bake(lit, patch_size=0.05, transport=transport, seed=3)
+        x, n, f = random_face_points(lit, 3000, np.random.default_rng(2))
+        return r.radiosity, r.irradiance_at(x, n, f)
+    several = run()
+    monkeypatch.setattr(threads, "MAX_WORKERS", 1)
+    one = run()
+    assert threads.workers() == 1
+    assert all(np.array_equal(a, b) for a, b in zip(one, several))
+
+
 def test_result_fields_are_consistent(box):
     scene, _ = box
     r = bake(scene, patch_size=0.1, solver="direct")
