@@ -71,8 +71,9 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
                 / np.maximum(touching.sum(axis=1), 1)[:, None]
         o, off = rays.lift(flat(x), flat(n))                                  # (b*M,3): wedges lift less
         d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
-        oo = np.repeat(o, K, axis=0)
-        dd, offs = d.reshape(-1, 3), np.repeat(off, K)
+        ray_point = np.repeat(np.arange(len(o)), K)
+        oo = np.take(o, ray_point, axis=0)                 # (np.repeat of rows holds the GIL)
+        dd, offs = d.reshape(-1, 3), np.take(off, ray_point)
         he, hs, _, hl = rays.first_hit(oo, dd, offs)
         # a ray that escapes or is lost from a point within 2 eps of another surface at an angle (a
         # wall's foot on the floor) may have started behind that surface: it reaches that surface
