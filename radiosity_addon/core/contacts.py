@@ -114,6 +114,7 @@ class Contacts:
             setattr(self, name, getattr(self, name)[order])
         key = self.face * 2 + self.side
         self._first = np.searchsorted(key, np.arange(2 * F + 1))
+        self._box = _accept_boxes(self.poly, self.count, self.tol)
 
     def __len__(self):
         return len(self.face)
@@ -253,9 +254,14 @@ class Contacts:
         q = np.repeat(np.arange(N), rep)
         piece = np.repeat(lo, rep) + np.arange(rep.sum()) - np.repeat(np.cumsum(rep) - rep, rep)
         f = faces[q]
-        u = np.einsum("ij,ij->i", points[q], self._t[f])
-        v = np.einsum("ij,ij->i", points[q], self._b[f])
-        inside = _inside_convex(self.poly[piece], self.count[piece], u, v, self.tol)
+        pq = np.take(points, q, axis=0)
+        u = np.einsum("ij,ij->i", pq, np.take(self._t, f, axis=0))
+        v = np.einsum("ij,ij->i", pq, np.take(self._b, f, axis=0))
+        # a box test first (most points on a face with pieces lie in none of them)
+        box = np.take(self._box, piece, axis=0)
+        k = np.flatnonzero((u >= box[:, 0]) & (u <= box[:, 1]) & (v >= box[:, 2]) & (v <= box[:, 3]))
+        inside = np.zeros(len(q), dtype=bool)
+        inside[k] = _inside_convex(self.poly[piece[k]], self.count[piece[k]], u[k], v[k], self.tol)
         q, piece = q[inside], piece[inside]
         q, first = np.unique(q, return_index=True)
         piece = piece[first]
@@ -339,6 +345,33 @@ def _ccw(poly, cnt):
     for i in np.flatnonzero(cw):        # few pieces: a loop is clearer than a masked reversal
         out[i, :cnt[i]] = poly[i, :cnt[i]][::-1]
     return out
+
+
+def _accept_boxes(poly, cnt, tol):
+    """(n,4) u0, u1, v0, v1 boxes holding every point _inside_convex accepts: each CCW convex piece
+    grown by tol along its edges' normals reaches at most tol / sin(a/2) beyond a corner of
+    interior angle a (infinite boxes for pieces with a zero-length edge)."""
+    n, K = poly.shape[:2]
+    if not n:
+        return np.zeros((0, 4))
+    idx = np.arange(K)
+    live = idx[None] < cnt[:, None]
+    nxt = np.where(idx[None] + 1 < cnt[:, None], idx[None] + 1, 0)
+    prv = np.where(idx[None] > 0, idx[None] - 1, np.maximum(cnt[:, None] - 1, 0))
+    p = poly
+    pn = np.take_along_axis(poly, nxt[..., None].repeat(2, axis=2), axis=1)
+    pp = np.take_along_axis(poly, prv[..., None].repeat(2, axis=2), axis=1)
+    a, b = pp - p, pn - p                                    # from each corner to its neighbours
+    la, lb = np.hypot(a[..., 0], a[..., 1]), np.hypot(b[..., 0], b[..., 1])
+    cos = (a * b).sum(axis=2) / np.maximum(la * lb, 1e-300)
+    sin_half = np.sqrt(np.clip((1.0 - cos) / 2.0, 0.0, 1.0))
+    bad = live & ((la <= 0) | (lb <= 0) | (sin_half <= 1e-12))
+    grow = np.where(bad.any(axis=1), np.inf,
+                    tol / np.where(live & ~bad, sin_half, 1.0).min(axis=1, initial=1.0))
+    big = np.where(live[..., None], p, np.inf)
+    small = np.where(live[..., None], p, -np.inf)
+    lo, hi = big.min(axis=1), small.max(axis=1)              # (n,2)
+    return np.stack([lo[:, 0] - grow, hi[:, 0] + grow, lo[:, 1] - grow, hi[:, 1] + grow], axis=1)
 
 
 def _inside_convex(poly, cnt, u, v, tol):

@@ -127,3 +127,23 @@ def test_link_transport_in_chunks_is_the_same_as_whole(monkeypatch):
     chunked = T._targets(np.arange(len(T.hit_row))), T.matvec(B)
     assert np.array_equal(whole[0], T.hit_target) and np.array_equal(chunked[0], whole[0])
     assert np.array_equal(chunked[1], whole[1])
+
+
+def test_contact_boxes_hold_every_point_the_convex_test_accepts():
+    from radiosity_addon.core.contacts import _accept_boxes, _ccw, _inside_convex
+    rng = np.random.default_rng(9)
+    n, tol = 3000, 0.05
+    # triangles and quads, many of them slivers with very sharp corners
+    a = rng.random((n, 2))
+    b = a + rng.normal(size=(n, 2))
+    c = a + (b - a) * rng.random((n, 1)) + rng.normal(size=(n, 2)) * 10.0 ** rng.uniform(-4, 0, (n, 1))
+    poly = np.zeros((n, 6, 2))
+    poly[:, :3] = np.stack([a, b, c], axis=1)
+    cnt = np.full(n, 3)
+    poly = _ccw(poly, cnt)
+    box = _accept_boxes(poly, cnt, tol)
+    i = np.repeat(np.arange(n), 200)
+    u, v = (poly[i, rng.integers(0, 3, len(i))] + rng.normal(size=(len(i), 2)) * 3 * tol).T
+    ok = _inside_convex(poly[i], cnt[i], u, v, tol)
+    inside_box = (u >= box[i, 0]) & (u <= box[i, 1]) & (v >= box[i, 2]) & (v <= box[i, 3])
+    assert ok.sum() > 1000 and (inside_box | ~ok).all()
