@@ -33,11 +33,14 @@ def test_the_same_values_on_one_thread_as_on_several(box, transport, monkeypatch
     scene, _ = box
     lit = Scene(scene.vertices, scene.faces, scene.reflectance, scene.emission,
                 lights=[PointLight((0.278, 0.5, 0.28), (30.0, 30.0, 30.0), radius=0.02)])
+    from radiosity_addon.core import direct, refine
     monkeypatch.setattr(threads, "MIN_CHUNK", 64)                 # chunk even this small scene
+    monkeypatch.setattr(direct, "BLOCK", 1000)                   # ... and give it several blocks
+    monkeypatch.setattr(refine, "BLOCK", 500)
 
     def run():
-        r = bake(lit, patch_size=0.05, transport=transport, seed=3)
-        x, n, f = random_face_points(lit, 3000, np.random.default_rng(2))
+        r = bake(lit, patch_size=0.1, transport=transport, seed=3)
+        x, n, f = random_face_points(lit, 1000, np.random.default_rng(2))
         return r.radiosity, r.irradiance_at(x, n, f)
     several = run()
     monkeypatch.setattr(threads, "MAX_WORKERS", 1)
