@@ -41,7 +41,7 @@ from .formfactors.clustered import BURIED
 from .formfactors.kernel import point_to_polygon
 from .lighting import LUMINANCE, light_irradiance, shifted_pattern, visible_ratio
 from .lights import Sky
-from .sampling import clipped_quad_points, cosine_directions, quad_split, to_world
+from .sampling import clipped_quad_points, cosine_world, quad_split
 from .spatial import SphereIndex
 from .tracing import dot
 
@@ -170,7 +170,7 @@ class Gather:
             return H, valid, error, cast
         xf, nf = x[free], n[free]
         o, off = self.rays.lift(xf, lift[free])                            # wedges lift less
-        d = to_world(cosine_directions(free.size, K, rng), nf)              # (q,K',3)
+        d = cosine_world(nf, K, rng)              # (q,K',3)
         K = d.shape[1]
         q = np.repeat(np.arange(free.size), K)
         oK = np.take(o, q, axis=0)                      # each ray's origin (np.repeat holds the GIL)

@@ -2,7 +2,7 @@
 hemicube form factors: which patch each ray hits first, and whether a patch's hemisphere is closed."""
 import numpy as np
 
-from .sampling import cosine_directions, random_points, to_world
+from .sampling import cosine_world, random_points
 from .transport import CLOSED_LOSS
 
 BLOCK_RAYS = 1 << 20  # rays per batch: bounds temporary memory
@@ -43,7 +43,7 @@ def cosine_sample(patches, tracer, tri_owner, eps, n_rays, rng, F=None, progress
         idx = np.arange(i0, i1)
         nrm = patches.normal[idx]
         o = random_points(patches.corners[idx], n, rng) + eps * nrm[:, None]
-        d = to_world(cosine_directions(len(idx), n, rng), nrm)
+        d = cosine_world(nrm, n, rng)
         j, hit, front = first_hits(patches, tracer, tri_owner, o.reshape(-1, 3), d.reshape(-1, 3))
         rows = np.repeat(np.arange(len(idx)), n)
         escaped[idx] = np.bincount(rows[~hit], minlength=len(idx)) / n

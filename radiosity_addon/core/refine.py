@@ -18,7 +18,7 @@ from . import threads
 from .clusters import existing_sides, side_normals, single
 from .lighting import LUMINANCE, bright_emitters, light_irradiance
 from .lights import Sky
-from .sampling import cosine_directions, to_world
+from .sampling import cosine_world
 
 PROBE_RAYS = 16
 DIRECT_STEP = 1.0        # log2 units: bins of a factor 2
@@ -46,7 +46,7 @@ def light_signature(scene, elements, rays, size, seed=0):
         if lights or emitters:
             D, _, _ = light_irradiance(x[sl], n[sl], o[sl], lights, emitters, rays, rng, 4)
             lum[sl] = D @ LUMINANCE
-        d = to_world(cosine_directions(b - a, PROBE_RAYS, rng), n[sl])
+        d = cosine_world(n[sl], PROBE_RAYS, rng)
         k = d.shape[1]
         he, _, t, _ = rays.first_hit(np.repeat(o[sl], k, axis=0), d.reshape(-1, 3))
         close[sl] = ((he >= 0) & (t < size)).reshape(-1, k).mean(axis=1)

@@ -84,6 +84,24 @@ def cosine_directions(P, n, rng):
     return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))], axis=-1)
 
 
+def cosine_world(normals, n, rng):
+    """to_world(cosine_directions(len(normals), n, rng), normals), the same values with fewer
+    temporaries (each world component written at once): (P, k*k, 3)."""
+    P = len(normals)
+    k = int(np.ceil(np.sqrt(n)))
+    cells = np.arange(k * k)
+    r1 = (cells // k + rng.random((P, k * k))) / k
+    r2 = (cells % k + rng.random((P, k * k))) / k
+    r = np.sqrt(r1)
+    phi = 2 * np.pi * r2
+    lx, ly, lz = r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))
+    t, b = tangent_frames(normals)
+    out = np.empty((P, k * k, 3))
+    for c in range(3):
+        out[..., c] = lx * t[:, None, c] + ly * b[:, None, c] + lz * normals[:, None, c]
+    return out
+
+
 def to_world(local, normals):
     """Rotate local directions (P,S,3) (z along the normal) into world space."""
     t, b = tangent_frames(normals)

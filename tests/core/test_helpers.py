@@ -147,3 +147,13 @@ def test_contact_boxes_hold_every_point_the_convex_test_accepts():
     ok = _inside_convex(poly[i], cnt[i], u, v, tol)
     inside_box = (u >= box[i, 0]) & (u <= box[i, 1]) & (v >= box[i, 2]) & (v <= box[i, 3])
     assert ok.sum() > 1000 and (inside_box | ~ok).all()
+
+
+def test_cosine_world_is_cosine_directions_in_world_space():
+    from radiosity_addon.core.sampling import cosine_directions, cosine_world, to_world
+    n = np.random.default_rng(10).normal(size=(300, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    a = to_world(cosine_directions(300, 50, np.random.default_rng(11)), n)
+    assert np.array_equal(cosine_world(n, 50, np.random.default_rng(11)), a)
+    assert a.shape == (300, 64, 3) and np.allclose(np.linalg.norm(a, axis=2), 1.0)
+    assert (np.einsum("pkj,pj->pk", a, n) >= 0).all()

@@ -22,7 +22,7 @@ from .. import threads
 from ..clusters import sample_points, side_normals
 from ..contacts import pocket_irradiance
 from ..lighting import shifted_pattern
-from ..sampling import cosine_directions, to_world
+from ..sampling import cosine_world
 
 ORIGIN_RAYS = 16         # directions per sample point (4 x 4 strata)
 BURIED = 0.5             # share of rays reaching one-sided backs above which a point is buried
@@ -70,7 +70,7 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
             pocket[i0:i1] = np.stack([np.bincount(rows, weights=h[:, c], minlength=i1 - i0) for c in range(3)], 1) \
                 / np.maximum(touching.sum(axis=1), 1)[:, None]
         o, off = rays.lift(flat(x), flat(n))                                  # (b*M,3): wedges lift less
-        d = to_world(cosine_directions((i1 - i0) * M, K, rng), flat(n))         # (b*M,K,3)
+        d = cosine_world(flat(n), K, rng)         # (b*M,K,3)
         ray_point = np.repeat(np.arange(len(o)), K)
         oo = np.take(o, ray_point, axis=0)                 # (np.repeat of rows holds the GIL)
         dd, offs = d.reshape(-1, 3), np.take(off, ray_point)
