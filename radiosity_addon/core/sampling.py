@@ -72,31 +72,30 @@ def tangent_frames(normals):
     return t, np.cross(n, t)
 
 
-def cosine_directions(P, n, rng):
-    """Stratified cosine-weighted local directions (P, k*k, 3), z = normal, k = ceil(sqrt(n)):
-    one jittered sample per cell of a k x k grid over the unit square, mapped by Malley's method."""
+def _cosine_grid(P, n, rng):
+    """Local components (x, y, z) (P, k*k) each of stratified cosine-weighted directions, z = normal,
+    k = ceil(sqrt(n)): one jittered sample per cell of a k x k grid over the unit square, mapped by
+    Malley's method."""
     k = int(np.ceil(np.sqrt(n)))
     cells = np.arange(k * k)
     r1 = (cells // k + rng.random((P, k * k))) / k
     r2 = (cells % k + rng.random((P, k * k))) / k
     r = np.sqrt(r1)
     phi = 2 * np.pi * r2
-    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))], axis=-1)
+    return r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))
+
+
+def cosine_directions(P, n, rng):
+    """Stratified cosine-weighted local directions (P, k*k, 3), z = normal (see _cosine_grid)."""
+    return np.stack(_cosine_grid(P, n, rng), axis=-1)
 
 
 def cosine_world(normals, n, rng):
     """to_world(cosine_directions(len(normals), n, rng), normals), the same values with fewer
     temporaries (each world component written at once): (P, k*k, 3)."""
-    P = len(normals)
-    k = int(np.ceil(np.sqrt(n)))
-    cells = np.arange(k * k)
-    r1 = (cells // k + rng.random((P, k * k))) / k
-    r2 = (cells % k + rng.random((P, k * k))) / k
-    r = np.sqrt(r1)
-    phi = 2 * np.pi * r2
-    lx, ly, lz = r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r1))
+    lx, ly, lz = _cosine_grid(len(normals), n, rng)
     t, b = tangent_frames(normals)
-    out = np.empty((P, k * k, 3))
+    out = np.empty(lx.shape + (3,))
     for c in range(3):
         out[..., c] = lx * t[:, None, c] + ly * b[:, None, c] + lz * normals[:, None, c]
     return out
