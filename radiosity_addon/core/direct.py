@@ -3,8 +3,6 @@ point irradiance (lighting.light_irradiance), plus the sky through the patch's e
 
 Returns irradiance in W/m^2 per patch; see lighting.py for the light models and their sampling.
 """
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from . import threads
@@ -36,15 +34,12 @@ def patch_direct(lights, emitters, points, normals, weights, rays, rng, samples,
         n = normals[live]
         # blocks of a fixed size, each its own stream drawn from rng, in threads: the same values
         # whatever the number of cores
-        blocks = [(a, min(len(x), a + BLOCK)) for a in range(0, len(x), BLOCK)]
-        seeds = rng.integers(0, 2 ** 63 - 1, size=len(blocks))
+        seeds = rng.integers(0, 2 ** 63 - 1, size=-(-len(x) // BLOCK))
 
-        def run(k):
-            a, b = blocks[k]
+        def run(a, b):
             return light_irradiance(x[a:b], n[a:b], x[a:b] + rays.eps * n[a:b], lights, emitters, rays,
-                                    np.random.default_rng(seeds[k]), samples)
-        with ThreadPoolExecutor(max_workers=threads.workers()) as pool:
-            parts = list(pool.map(run, range(len(blocks))))
+                                    np.random.default_rng(seeds[a // BLOCK]), samples)
+        parts = threads.block_map(run, len(x), BLOCK)
         h = np.concatenate([p[0] for p in parts])
         cast = sum(p[2] for p in parts)
         row = np.broadcast_to(np.arange(P)[:, None], (P, S))[live]

@@ -10,8 +10,6 @@ light_signature() probes every element side at its centre, cheaply:
 clusters.cluster() then groups only element sides with the same signature, so a patch straddling a
 box's footprint splits along it while a plain wall keeps its coarse patches.
 """
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from . import threads
@@ -51,9 +49,7 @@ def light_signature(scene, elements, rays, size, seed=0):
         he, _, t, _ = rays.first_hit(np.repeat(o[sl], k, axis=0), d.reshape(-1, 3))
         close[sl] = ((he >= 0) & (t < size)).reshape(-1, k).mean(axis=1)
         escape[sl] = (he < 0).reshape(-1, k).mean(axis=1)
-    blocks = [(a, min(len(e), a + BLOCK)) for a in range(0, len(e), BLOCK)]
-    with ThreadPoolExecutor(max_workers=threads.workers()) as pool:
-        list(pool.map(lambda ab: probe(*ab), blocks))
+    threads.block_map(probe, len(e), BLOCK)
     top = lum.max() if len(lum) else 0.0
     if top > 0:
         level = np.floor(np.log2(np.maximum(lum, 1e-300) / top) / DIRECT_STEP)

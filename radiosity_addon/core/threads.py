@@ -62,3 +62,13 @@ def chunk_map(fn, n, runs=None, min_chunk=None):
     if len(chunks) == 1 or getattr(_local, "worker", False):
         return [fn(*c) for c in chunks]
     return list(_shared_pool().map(lambda c: fn(*c), chunks))
+
+
+def block_map(fn, n, block):
+    """[fn(start, stop)] over blocks of a fixed size `block` covering range(n), in the shared pool;
+    in block order. For work with random samples: a stream per block gives the same values
+    whatever the number of cores."""
+    blocks = [(a, min(n, a + block)) for a in range(0, n, block)]
+    if len(blocks) < 2 or workers() < 2 or getattr(_local, "worker", False):
+        return [fn(*b) for b in blocks]
+    return list(_shared_pool().map(lambda b: fn(*b), blocks))
