@@ -49,14 +49,18 @@ AUTO_HIERARCHICAL_PATCHES = 12000
 #: Methods that solve on clusters of element sides (the others need one convex patch per element).
 CLUSTERED = ("auto", "montecarlo")
 
-DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=1024, light_samples=4,
+DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=256, light_samples=4,
                 sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
-                preview=None, gather_rays=256, gather_light_samples=64, gather_error=0.05)
+                preview=None, gather_rays=512, gather_light_samples=64, gather_error=0.05)
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
 RAY_BUDGET = 3e6
 #: Contact tolerance in ray epsilons: face sides closer than this touch.
 CONTACT_EPS = 4.0
+#: Sky rays (a 3 x 3 stratified grid) at each point where a gather ray reads a near side
+#: (gather.NearRadiosity): the share of the sky it sees is read there, not averaged over the side's
+#: patch (0: only the direct light is read there)
+NEAR_SKY_RAYS = 9
 
 
 class Result:
@@ -123,9 +127,11 @@ class Result:
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
             emitters, _ = bright_emitters(self.scene, self.elements, lay)
             emitters = bright_for_gather(emitters, lay, self.radiosity)
+            sky = [l.radiance for l in self.scene.lights if isinstance(l, Sky)]
             near = NearRadiosity(self.scene, self.elements, lay, side_b,
                                  [l for l in self.scene.lights if not isinstance(l, Sky)], emitters,
-                                 self._direct_without_sky(emitters), ctx["rays"])
+                                 self._direct_without_sky(emitters), ctx["rays"], sky=sky[0] if sky else None,
+                                 patch_sky=ctx.get("escaped"), sky_rays=NEAR_SKY_RAYS)
             self._gather = Gather(self.scene, self.elements, ctx["rays"], ctx["contacts"], side_b,
                                   self.scene.lights, emitters, ctx["gather_rays"], ctx["gather_light_samples"],
                                   ctx["gather_error"], near=near)

@@ -208,9 +208,37 @@ def test_sky_under_a_table_top():
     H = result.irradiance_at(x, np.tile(UP, (len(x), 1)), faces=np.zeros(len(x), int))[:, 0]
     F = point_to_parallel_rectangle(-x[:, 0], 1 - x[:, 0], -x[:, 1], 1 - x[:, 1], 0.5)
     np.testing.assert_allclose(H, np.pi * L * (1 - F), rtol=1e-6)
-    far = result.irradiance_at([[2.9, 2.9, 0.0]], [UP], faces=[0])[0, 0]      # the top is far here
+    # the top is far here: the gather's rays estimate its share (0.06% of the hemisphere), which
+    # one ray of the ~530 more or less changes by 0.19%
+    far = result.irradiance_at([[2.9, 2.9, 0.0]], [UP], faces=[0])[0, 0]
     F_far = point_to_parallel_rectangle(-2.9, -1.9, -2.9, -1.9, 0.5)
-    assert far == pytest.approx(np.pi * L * (1 - F_far), rel=1e-3)
+    assert far == pytest.approx(np.pi * L * (1 - F_far), abs=np.pi * L * 2.0 / 512)
+
+
+def test_sky_at_the_foot_of_a_wall_reads_the_floor_where_it_is():
+    """Uniform sky L over a floor (rho 0.5); a black wall 1 m high stands on it. A floor point at
+    distance t from the wall sees the wall with F(t) = (1 - t / sqrt(t^2 + 1)) / 2, so its radiosity
+    B(t) = rho pi L (1 - F(t)) falls to half at the wall's foot. A wall point at height h sees the
+    sky above its horizon (pi L / 2) and the floor below, weighted by the kernel t h / (2 (t^2 + h^2)^1.5):
+    near the foot it reads the floor within a few h of the wall, inside one patch. The gather reads
+    that floor where its rays hit it (the share of the sky it sees is read there), so the irradiance
+    holds within 1% on average at every height; the patch's mean reads 3.7% to 5.9% too bright here."""
+    rho, L = 0.5, 1.0
+    b = SceneBuilder()
+    b.face([(-20, 0, 0), (20, 0, 0), (20, 20, 0), (-20, 20, 0)], rho=rho)
+    b.face([(-20, 0, 0), (-20, 0, 1), (20, 0, 1), (20, 0, 0)], rho=0.0)           # normal +y
+    result = bake(b.scene([Sky((L, L, L))]))
+    t = np.geomspace(1e-6, 40.0, 200001)
+    floor_b = rho * np.pi * L * (1 - 0.5 * (1 - t / np.sqrt(t * t + 1)))
+    rng = np.random.default_rng(3)
+    for h in (0.005, 0.02, 0.05):
+        truth = np.pi * L / 2 + np.trapz(floor_b * t * h / (2 * (t * t + h * h) ** 1.5), t)
+        x = np.zeros((40, 3))
+        x[:, 0], x[:, 2] = rng.uniform(-5, 5, 40), h
+        H = result.irradiance_at(x, np.tile([0.0, 1.0, 0.0], (40, 1)), faces=np.ones(40, int))[:, 0]
+        err = H / truth - 1
+        assert abs(err.mean()) < 0.01, (h, err.mean())
+        assert np.sqrt((err ** 2).mean()) < 0.03, (h, err)
 
 
 def test_same_seed_same_values_and_bad_input_is_refused():
