@@ -232,7 +232,8 @@ def test_sky_at_the_foot_of_a_wall_reads_the_floor_where_it_is():
     floor_b = rho * np.pi * L * (1 - 0.5 * (1 - t / np.sqrt(t * t + 1)))
     rng = np.random.default_rng(3)
     for h in (0.005, 0.02, 0.05):
-        truth = np.pi * L / 2 + np.trapz(floor_b * t * h / (2 * (t * t + h * h) ** 1.5), t)
+        k = floor_b * t * h / (2 * (t * t + h * h) ** 1.5)
+        truth = np.pi * L / 2 + ((k[1:] + k[:-1]) * np.diff(t)).sum() / 2          # trapezoids
         x = np.zeros((40, 3))
         x[:, 0], x[:, 2] = rng.uniform(-5, 5, 40), h
         H = result.irradiance_at(x, np.tile([0.0, 1.0, 0.0], (40, 1)), faces=np.ones(40, int))[:, 0]
