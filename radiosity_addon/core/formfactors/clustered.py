@@ -95,13 +95,15 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         use = ok[..., None] & (target >= 0)
         denom = K * ok.sum(axis=1)
         safe = np.maximum(denom, 1)
+        # the (row, column) pairs the rays found, counted by sorting the rays' keys: a dense count
+        # of every entry of the block's rows cost more than the rays (the block's rows x P)
+        key, counts = np.unique(row[use] * P + target[use], return_counts=True)
+        r = key // P
+        values = (counts / safe[r]).astype(np.float32)
         if sparse:
-            key, counts = np.unique(row[use] * P + target[use], return_counts=True)
-            r = key // P
-            hits[b] = (r + i0, key - r * P, (counts / safe[r]).astype(np.float32))
+            hits[b] = (r + i0, key - r * P, values)
         else:
-            counts = np.bincount(row[use] * P + target[use], minlength=(i1 - i0) * P).reshape(i1 - i0, P)
-            F[i0:i1] = (counts / safe[:, None]).astype(np.float32)
+            F[i0:i1].reshape(-1)[key] = values
         escaped[i0:i1] = (ok[..., None] & miss).sum(axis=(1, 2)) / safe
         lost[i0:i1] = (ok[..., None] & hl).sum(axis=(1, 2)) / safe
         pts[i0:i1], nrm[i0:i1], valid[i0:i1], contact[i0:i1] = x, n, ok, touching
