@@ -51,7 +51,7 @@ CLUSTERED = ("auto", "montecarlo")
 
 DEFAULTS = dict(rays_per_pair=None, hemicube_resolution=128, rays_per_patch=256, light_samples=4,
                 sky_rays=256, probe_rays=64, ray_backend="auto", max_memory=None, max_iterations=None,
-                preview=None, gather_rays=512, gather_light_samples=64, gather_error=0.05)
+                preview=None, gather_rays=768, gather_light_samples=128, gather_error=0.05)
 
 #: Visibility rays a raycast bake spends on distant pairs when rays_per_pair is None.
 RAY_BUDGET = 3e6
@@ -247,10 +247,10 @@ def bake(scene, patch_size=None, form_factors="auto", solver="gauss_seidel", tol
     factors and the jacobi / gauss_seidel solvers only) or "auto" (dense up to
     AUTO_HIERARCHICAL_PATCHES patches, hierarchical beyond, where the solver allows).
     progress: callable(fraction, message); returning False cancels (raises Cancelled).
-    options: rays_per_pair, hemicube_resolution (128), rays_per_patch (1024), light_samples (4),
+    options: rays_per_pair, hemicube_resolution (128), rays_per_patch (256), light_samples (4),
     sky_rays (256), probe_rays (64), ray_backend ("auto", "embree", "mathutils"), max_memory,
     max_iterations, preview (callable(B (P,3), patches) after every solver iteration), gather_rays
-    (256 final-gather rays per point at first), gather_light_samples (64 per soft light per point at
+    (768 final-gather rays per point at first), gather_light_samples (128 per soft light per point at
     first), gather_error (0.05: points whose estimated error is larger are gathered again with 4x
     the samples, up to 4096 rays; 1 switches the refinement off).
     """
