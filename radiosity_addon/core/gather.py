@@ -56,6 +56,7 @@ MIN_HITS = 4
 #: a point lying on an element's plane touches its front if its normal is this close to the opposite
 #: of the front's (a tangent contact: a sphere's pole, the bottom ring of a torus on the floor)
 TOUCH_COS = 0.99
+#: near-side reads per side at the first pass (MAX_READS x rays / gather_rays at a refined pass)
 MAX_READS = 8
 BLOCK = 1024          # points per batch at the first pass
 #: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
@@ -222,7 +223,8 @@ class Gather:
         L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
         Hn = np.zeros((free.size, 3))
         if len(key):
-            seen_B, c = self._near_radiosity(code, ray_code, near, oK, d.reshape(-1, 3), tt, he, hs, rng)
+            seen_B, c = self._near_radiosity(code, ray_code, near, oK, d.reshape(-1, 3), tt, he, hs, rng,
+                                             MAX_READS * K // self.gather_rays)
             cast += c
             Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B,
                                               near_ff)
@@ -360,7 +362,7 @@ class Gather:
         var = np.bincount(q, weights=fvar * (F * (B @ LUMINANCE)) ** 2 + var_b * seen ** 2, minlength=len(x))
         return H, np.bincount(q, weights=seen, minlength=len(x)), var, cast
 
-    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng):
+    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng, reads=MAX_READS):
         """For each near side (sorted `code`), the mean radiosity at the points where the gather's
         rays hit it (NearRadiosity: the patch's value corrected by the direct light there), its
         variance as an estimate of the side's kernel-weighted radiosity (the rays are cosine-
@@ -371,7 +373,8 @@ class Gather:
         k = np.flatnonzero(near)
         slot = np.searchsorted(code, ray_code[k])
         hits = np.bincount(slot, minlength=len(code))
-        # only sides that enough rays saw, and at most MAX_READS of their rays (in random order)
+        # only sides that enough rays saw, and at most `reads` of their rays (in random order; the
+        # reads grow with the rays, so a refined point also reads a side's light more finely)
         k = k[hits[slot] >= MIN_HITS]
         if not k.size:
             return None, 0
@@ -380,7 +383,7 @@ class Gather:
         order = np.argsort(slot, kind="stable")
         k, slot = k[order], slot[order]
         rank = np.arange(k.size) - np.searchsorted(slot, slot)
-        k = k[rank < MAX_READS]
+        k = k[rank < max(int(reads), 1)]
         y = o[k] + t[k, None] * d[k]
         By, cast = self.near_radiosity.at(he[k], hs[k], y, rng)
         slot = np.searchsorted(code, ray_code[k])
