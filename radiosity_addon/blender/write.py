@@ -149,9 +149,11 @@ def chosen_sides(result, extracted, part, override="AUTO"):
     return back.astype(np.int64)[label]
 
 
-#: the adaptive gather's target for a side no polygon of the object shows (it feeds only the
-#: `_front` / `_back` attribute): twice the default, mostly one pass of the bake's gather rays
+#: the adaptive gather's target and first-pass rays for a side no polygon of the object shows (it
+#: feeds only the `_front` / `_back` attribute): twice the default target, a third of the default
+#: rays (outdoors the ground's underside took a quarter of the corner gather's time)
 UNSHOWN_TARGET = 0.1
+UNSHOWN_RAYS = 256
 
 
 #: an unshown side whose light reaches other objects for at most this share (area-weighted) and that
@@ -179,7 +181,7 @@ def _enclosed(result, extracted, part, side):
 def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None):
     """{side: (L,3) radiance B/pi per corner} for the sides baked (0; and 1 when two-sided).
     NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH". sides: chosen_sides(), if
-    known: a side that no polygon shows is gathered to UNSHOWN_TARGET, or shows its patch values
+    known: a side that no polygon shows is gathered to UNSHOWN_TARGET with UNSHOWN_RAYS, or shows its patch values
     where it is an object's inside (_enclosed)."""
     out = {}
     baked = (0, 1) if extracted.two_sided else (0,)
@@ -203,7 +205,8 @@ def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, p
                 sub(1.0, "patch values (inside)")
             continue
         B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub,
-                                target_error=UNSHOWN_TARGET if unshown else None)
+                                target_error=UNSHOWN_TARGET if unshown else None,
+                                rays=UNSHOWN_RAYS if unshown else None)
         out[side] = B / np.pi
     return out
 

@@ -149,7 +149,8 @@ class Result:
             D += self.transport.columns(cols) @ self.emission[cols]
         return np.maximum(D, 0.0)
 
-    def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None):
+    def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None,
+                      rays=None):
         """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
         computed at each point: direct light with exact visibility, the final gather from the
         solution (gather.py). faces: (N,) face index of each point, or -1 / None for points on no
@@ -157,20 +158,23 @@ class Result:
         ray origin is lifted along the face's own normal. return_valid: also return (N,) bool, False
         for points that lie inside an object (most of their rays reach one-sided backs).
         target_error: the adaptive gather's target for this call (default: the bake's gather_error;
-        inf: one pass of gather_rays rays)."""
+        inf: one pass of gather_rays rays). rays: this call's first-pass rays per point (default the
+        bake's gather_rays)."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
         H, valid = self.gatherer().irradiance(x, n, f, seed=self._context["seed"], progress=progress,
-                                              target_error=target_error)
+                                              target_error=target_error, rays=rays)
         return (H, valid) if return_valid else H
 
-    def radiosity_at(self, points, normals, faces, return_valid=False, progress=None, target_error=None):
+    def radiosity_at(self, points, normals, faces, return_valid=False, progress=None, target_error=None,
+                     rays=None):
         """(N,3) W/m^2 leaving surface points on faces (N,): the face's emission on that side plus its
-        reflectance times irradiance_at (Blender radiance: divide by pi). target_error: as for
+        reflectance times irradiance_at (Blender radiance: divide by pi). target_error, rays: as for
         irradiance_at."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
         if (f < 0).any():
             raise InvalidScene("radiosity_at needs the face of every point (a face index >= 0)")
-        H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error)
+        H, valid = self.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error,
+                                      rays=rays)
         side = (np.einsum("ij,ij->i", n, self.scene.face_normal[f]) < 0)
         side = side.astype(np.int64)
         B = self.scene.side_emission(f, side) + self.scene.side_reflectance(f, side) * H

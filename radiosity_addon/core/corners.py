@@ -110,23 +110,24 @@ def _probe_codes(rays, points, normals, reach):
     return np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
 
 
-def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None):
+def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None, rays=None):
     """(L,3) W/m^2 leaving each corner of `mesh` (CornerMesh) on its normal's side (the back with
     flip=True), and (L,) bool: False where even the moved points lie inside objects.
-    target_error: the gather's adaptive target (Result.irradiance_at)."""
+    target_error, rays: the gather's adaptive target and first-pass rays (Result.irradiance_at)."""
     if len(mesh.corner_vertex) == 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=bool)
-    rays = result.gatherer().rays
+    tracer = result.gatherer().rays
     key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
-                                            lambda p, nn, reach: probe_signature(rays, p, nn, reach))
+                                            lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
     f = mesh.poly_face[poly]
-    H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error)
+    H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error,
+                                    rays=rays)
     for frac in RETRY:
         bad = np.flatnonzero(~valid)
         if not bad.size:
             break
         h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True,
-                                     target_error=target_error)
+                                     target_error=target_error, rays=rays)
         H[bad[ok]], valid[bad[ok]] = h[ok], True
     # the irradiance is shared by a gather point's corners; each corner reflects it with its own
     # polygon's material (corners at a material border share a point, not a colour)

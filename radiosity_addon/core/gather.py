@@ -100,7 +100,8 @@ class Gather:
         self.has_back = scene.two_sided[elements.face]
         self.rays_cast = 0
 
-    def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None, target_error=None):
+    def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None, target_error=None,
+                   rays=None):
         """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
         index of each point (-1 or None: a free point), which enables contact and side handling.
 
@@ -108,7 +109,8 @@ class Gather:
         light; where the standard error of the sampled parts (estimated from their sample
         variances) exceeds `target_error` of the point's irradiance, the point is gathered again
         with 4 times as many of both, up to `max_rays`. target_error: this call's target instead of
-        the gatherer's (inf: one pass)."""
+        the gatherer's (inf: one pass); rays: this call's first-pass rays instead of `gather_rays`
+        (the light and near samples scale with them)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
@@ -117,7 +119,7 @@ class Gather:
         H = np.zeros((N, 3))
         valid = np.ones(N, dtype=bool)
         error = np.zeros(N)
-        todo, K, level = np.arange(N), self.gather_rays, 0
+        todo, K, level = np.arange(N), int(rays or self.gather_rays), 0
         counts = []
         workers = workers or threads.workers()
         while todo.size:
@@ -220,14 +222,14 @@ class Gather:
         key = np.stack([code // E2, (code % E2) // 2, code % 2], axis=1)
         near_share = np.zeros(free.size)
         var_l = np.zeros(free.size)              # variance of the sampled parts (lights, near visibility)
-        L = self.light_samples * K // self.gather_rays    # light samples grow with the rays
+        L = max(1, self.light_samples * K // self.gather_rays)    # light samples grow with the rays
         Hn = np.zeros((free.size, 3))
         if len(key):
             seen_B, c = self._near_radiosity(code, ray_code, near, oK, d.reshape(-1, 3), tt, he, hs, rng,
                                              MAX_READS * K // self.gather_rays)
             cast += c
-            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, NEAR_SAMPLES * K // self.gather_rays, seen_B,
-                                              near_ff)
+            Hn, near_share, v, c = self._near(xf, nf, o, key, rng, max(1, NEAR_SAMPLES * K // self.gather_rays),
+                                              seen_B, near_ff)
             var_l += v
             cast += c
         for em, values in self.emitters:

@@ -208,6 +208,13 @@ def test_sky_under_a_table_top():
     H = result.irradiance_at(x, np.tile(UP, (len(x), 1)), faces=np.zeros(len(x), int))[:, 0]
     F = point_to_parallel_rectangle(-x[:, 0], 1 - x[:, 0], -x[:, 1], 1 - x[:, 1], 0.5)
     np.testing.assert_allclose(H, np.pi * L * (1 - F), rtol=1e-6)
+    # a call's own first-pass rays (the add-on's unshown sides): fewer rays, the near top as exact
+    g = result.gatherer()
+    before = g.rays_cast
+    H64 = result.irradiance_at(x, np.tile(UP, (len(x), 1)), faces=np.zeros(len(x), int), rays=64,
+                               target_error=np.inf)[:, 0]
+    np.testing.assert_allclose(H64, np.pi * L * (1 - F), rtol=1e-6)
+    assert g.rays_cast - before < 100 * 64 * 3
     # the top is far here: the gather's rays estimate its share (0.06% of the hemisphere), which
     # one ray of the ~530 more or less changes by 0.19%
     far = result.irradiance_at([[2.9, 2.9, 0.0]], [UP], faces=[0])[0, 0]
