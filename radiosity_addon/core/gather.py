@@ -58,7 +58,9 @@ MIN_HITS = 4
 TOUCH_COS = 0.99
 #: near-side reads per side at the first pass (MAX_READS x rays / gather_rays at a refined pass)
 MAX_READS = 8
-BLOCK = 1024          # points per batch at the first pass
+#: points per batch at the first pass (batches run in threads: an object of a few hundred gather
+#: points still uses every core; 1,024 until 2026-12-21 left the outdoor ground on one core)
+BLOCK = 256
 #: Adaptive gather: points whose estimated standard error exceeds this share of their irradiance
 #: are gathered again with 4x the rays and light samples, up to MAX_RAYS. The estimate treats the
 #: stratified samples as independent, so it overstates the error about 3 times: measured on the
