@@ -448,10 +448,9 @@ class NearRadiosity:
 
     def _sky_share(self, y, n, rng):
         """((m,) share of `sky_rays` cosine rays at surface points y (normals n) that escape, rays
-        cast). Origins as the gather's (ElementRays.lift: wedges lift less); a ray that escapes or is
-        lost from a point within 2 eps of another surface at an angle (a floor point at a wall's
-        foot) may have started behind that surface: it reaches that surface at once (crossed()).
-        Rays reaching the back of one-sided faces are left out."""
+        cast). Origins as the gather's (ElementRays.lift: wedges lift less; settle_crossed: rays from
+        a floor point at a wall's foot may start behind the wall). Rays reaching the back of
+        one-sided faces are left out."""
         m = len(y)
         o, off = self.rays.lift(y, n)
         d = cosine_world(n, self.sky_rays, rng)
@@ -459,13 +458,7 @@ class NearRadiosity:
         d = d.reshape(-1, 3)
         oq, offq = np.take(o, q, axis=0), np.take(off, q)
         he, hs, _, hl = self.rays.first_hit(oq, d, offq)
-        k = np.flatnonzero((he < 0) | hl)
-        if k.size:
-            ce, cs = self.rays.crossed(y[q[k]], n[q[k]], oq[k] + offq[k, None] * d[k])
-            c = ce >= 0
-            k, ce, cs = k[c], ce[c], cs[c]
-            he[k] = ce
-            hl[k] = (cs == 1) & ~self.rays.two_sided[ce]
+        cast = len(q) + self.rays.settle_crossed(y, n, q, oq, d, offq, he, hs, hl)
         counted = np.bincount(q[~hl], minlength=m)
         out = np.bincount(q[(he < 0) & ~hl], minlength=m)
-        return out / np.maximum(counted, 1), len(q) + k.size
+        return out / np.maximum(counted, 1), cast

@@ -101,6 +101,24 @@ class ElementRays:
             side[k] = (dot(u[hit], self.normal[e[k]]) > 0).astype(np.int64)
         return e, side
 
+    def settle_crossed(self, points, normals, ray_point, origins, directions, offsets, he, hs, lost):
+        """Apply crossed() to first_hit's answers (he, hs, lost, changed in place) for rays from
+        surface points (N,3) (normals (N,3)); ray_point (R,): the point of each ray; origins,
+        directions (R,3) and offsets (R,): how each ray started. A ray that escaped or was lost from a
+        point within 2 eps of another surface at an angle (a wall's foot on the floor) may have started
+        behind that surface: it reaches that surface at once (in a closed room it would have escaped).
+        Returns the rays cast."""
+        k = np.flatnonzero((he < 0) | lost)
+        if not k.size:
+            return 0
+        p = ray_point[k]
+        ce, cs = self.crossed(points[p], normals[p], origins[k] + offsets[k, None] * directions[k])
+        c = ce >= 0
+        k, ce, cs = k[c], ce[c], cs[c]
+        he[k], hs[k] = ce, cs
+        lost[k] = (cs == 1) & ~self.two_sided[ce]
+        return len(p)
+
     def first_hit(self, origins, directions, offset=None):
         """For rays (N,3): (element or -1, side 0/1, distance (inf when nothing is hit), lost).
         lost: the ray reached the back of a one-sided face. offset: (N,) start offset along each

@@ -75,17 +75,9 @@ def clustered_form_factors(scene, elements, patches, rays, contacts, rays_per_pa
         oo = np.take(o, ray_point, axis=0)                 # (np.repeat of rows holds the GIL)
         dd, offs = d.reshape(-1, 3), np.take(off, ray_point)
         he, hs, _, hl = rays.first_hit(oo, dd, offs)
-        # a ray that escapes or is lost from a point within 2 eps of another surface at an angle (a
-        # wall's foot on the floor) may have started behind that surface: it reaches that surface
-        # at once (it escaped a closed room: the patch's row counted as open and read dark)
-        k = np.flatnonzero((he < 0) | hl)
-        if k.size:
-            q = k // K
-            ce, cs = rays.crossed(flat(x)[q], flat(n)[q], oo[k] + offs[k, None] * dd[k])
-            c = ce >= 0
-            k, ce, cs = k[c], ce[c], cs[c]
-            he[k], hs[k] = ce, cs
-            hl[k] = (cs == 1) & ~rays.two_sided[ce]
+        # rays from a wall's foot may start behind the floor (escaping a closed room, the patch's
+        # row would count as open and read dark): they reach the floor at once
+        rays.settle_crossed(flat(x), flat(n), ray_point, oo, dd, offs, he, hs, hl)
         target = np.where((he >= 0) & ~hl, patches.side_patch[np.maximum(he, 0), hs], -1)
         target = target.reshape(i1 - i0, M, K)
         hl = hl.reshape(i1 - i0, M, K)
