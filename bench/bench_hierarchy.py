@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 import numpy as np  # noqa: E402
 
 from radiosity_addon.core import Scene, bake  # noqa: E402
-from radiosity_addon.core.scenes import cornell_box  # noqa: E402
+from tests.support.scenes import cornell_box  # noqa: E402
 
 #: default patch sizes (metres) and the reference's, per scene
 SCENES = {"cornell": ((0.06, 0.04, 0.03, 0.02), 0.014),

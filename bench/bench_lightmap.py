@@ -72,7 +72,7 @@ def pixels(image):
 
 def full_texels(obj, size):
     """Flat indices of the texels wholly inside obj's RadiosityLightmap triangles."""
-    from radiosity_addon.core.texels import rasterize
+    from radiosity_addon.core.outputs.texels import rasterize
     me = obj.data
     me.calc_loop_triangles()
     tri = np.empty(3 * len(me.loop_triangles), dtype=np.int64)

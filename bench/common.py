@@ -33,10 +33,10 @@ def _import_core():
 
 _import_core()
 from radiosity_addon.core import Scene, bake  # noqa: E402
-from radiosity_addon.core.closed_forms import parallel_rectangles, perpendicular_rectangles  # noqa: E402
-from radiosity_addon.core.scenes import cornell_box  # noqa: E402
+from tests.support.closed_forms import parallel_rectangles, perpendicular_rectangles  # noqa: E402
+from tests.support.scenes import cornell_box  # noqa: E402
 
-#: Cycles reference means of the Cornell box (docs: /work/shared/references.md): exitant radiance,
+#: Cycles reference means of the Cornell box (docs/references.md): exitant radiance,
 #: light = Emission strength 50, diffuse bounces unlimited, clamping off. Three significant digits,
 #: so a surface agrees to about 0.1-0.3% at best.
 CYCLES_REFERENCE = {

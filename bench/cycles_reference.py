@@ -20,7 +20,7 @@ import numpy as np
 import bpy  # noqa: F401  (must come before mathutils users)
 
 from common import SURFACES, cornell, floor_visible_area, means_error  # noqa: E402
-from radiosity_addon.core.patches import subdivide  # noqa: E402
+from radiosity_addon.core.discretize.uniform import subdivide  # noqa: E402
 
 LIGHT_STRENGTH = 50.0
 

@@ -306,7 +306,7 @@ def _start():
 
 # ------------------------------------------------------------------ scenes
 def cornell_tessellated(step=0.017, light="front"):
-    """The Cornell box of radiosity_addon.core.scenes.cornell_box(), built as scripts/demo_blender.py's
+    """The Cornell box of tests.support.scenes.cornell_box(), built as scripts/demo_blender.py's
     build_cornell(step) does (one object per group, faces gridded to about `step` m, z up), open at
     the front; black world. light="front": the light quad emits radiance 50 from its front face only
     (Backfacing mix); light="plain": a plain Emission 50 (both faces, as Cycles emits). The quad fills

@@ -17,7 +17,7 @@ from common import ROOT  # noqa: E402  (puts the repository on sys.path, loads t
 import numpy as np  # noqa: E402
 
 from radiosity_addon.core import Scene, SolverDiverged  # noqa: E402
-from radiosity_addon.core.scenes import closed_box  # noqa: E402
+from tests.support.scenes import closed_box  # noqa: E402
 from radiosity_addon.core.solvers import SOLVERS  # noqa: E402
 from tests.stability.cases import (form_factor, parallel_rectangles, perpendicular_rectangles,  # noqa: E402
                                    point_to_parallel_rectangle, quiet_bake, receiver_emitter, spectral_radius,

@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 
 from common import (CLOSED_FORM_CASES, CYCLES_REFERENCE, ROOT, Scene, cornell, means_error,  # noqa: E402
                     quiet_bake, surface_means)
-from radiosity_addon.core.scenes import closed_box  # noqa: E402
+from tests.support.scenes import closed_box  # noqa: E402
 from radiosity_addon.core.solvers import SOLVERS  # noqa: E402
 
 BENCH_DIR = os.path.join(ROOT, "docs", "bench")
@@ -408,7 +408,7 @@ def charts(data, suffix=""):
                         ax.annotate(f"{smp}", (x, y), fontsize=6, xytext=(3, -8), textcoords="offset points")
             if ref == "cycles":
                 ax.axhline(0.003, color="grey", lw=0.6, ls="--")
-                ax.set_title("vs the Cycles reference means (references.md)\n"
+                ax.set_title("vs the Cycles reference means (docs/references.md)\n"
                              "dashed: 0.3%, about the precision of those 3-digit means", fontsize=8)
                 ax.set_ylabel("surface-mean error (rms over 5 walls)")
             else:

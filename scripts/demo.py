@@ -12,8 +12,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 
 from radiosity_addon.core import bake  # noqa: E402
-from radiosity_addon.core.image import render_patches, to_srgb8, write_png  # noqa: E402
-from radiosity_addon.core.scenes import cornell_box  # noqa: E402
+from picture import render_patches, to_srgb8, write_png  # noqa: E402
+from tests.support.scenes import cornell_box  # noqa: E402
 
 
 def main(argv=None):

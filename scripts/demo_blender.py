@@ -4,7 +4,7 @@
 
 Writes DIR/cornell_blender.png (256 x 256, the preview material: Emission of the baked attribute)
 and DIR/cornell_blender.blend, and prints each surface's mean radiance next to the Cycles reference
-of references.md.
+of docs/references.md.
 """
 import argparse
 import os
@@ -20,9 +20,9 @@ import bmesh  # noqa: E402  (importable only after bpy)
 import numpy as np  # noqa: E402
 
 import radiosity_addon  # noqa: E402
-from radiosity_addon.core.scenes import cornell_box  # noqa: E402
+from tests.support.scenes import cornell_box  # noqa: E402
 
-#: Cycles reference means (W m^-2 sr^-1), references.md; ceiling without the light, floor: all of it
+#: Cycles reference means (W m^-2 sr^-1), docs/references.md; ceiling without the light, floor: all of it
 REFERENCE = {"back": (0.499, 0.480, 0.414), "red": (0.413, 0.039, 0.028), "green": (0.103, 0.322, 0.059),
              "ceiling": (0.300, 0.266, 0.207), "floor": (0.401, 0.391, 0.338)}
 Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=np.float64)   # rotation: keeps CCW
@@ -155,7 +155,7 @@ def main(argv=None):
         print(f"demo: bake failed: {rs.last_error}", file=sys.stderr)
         return 1
     print(f"demo: {rs.last_summary} (operator total {time.perf_counter() - t:.1f} s)")
-    print("mean radiance per surface (W m^-2 sr^-1): radiosity | Cycles reference (references.md; floor: "
+    print("mean radiance per surface (W m^-2 sr^-1): radiosity | Cycles reference (docs/references.md; floor: "
           "the part not under the blocks, whose uncut grid blends the covered faces in along the contact lines)")
     for name, ref in REFERENCE.items():
         got = surface_mean(objects[name], exclude=blocks if name == "floor" else ())

@@ -2,13 +2,25 @@
 
     from radiosity_addon.core import Scene, bake
     result = bake(Scene(vertices, faces, reflectance, emission))
+
+The pipeline's stages are subpackages: scene/ (the input), discretize/ (elements and patches),
+rays/, light/, formfactors/, transport/, solvers/, gather/ (the final gather) and outputs/ (corners,
+texels, sides); bake.py runs them and result.py holds what they produce.
 """
-from .bake import Result, bake
-from .errors import (Cancelled, InvalidScene, RadiosityError, RadiosityWarning, RayBackendUnavailable,
-                     SceneTooLarge, SolverDiverged)
+from .bake import bake
+from .errors import (
+                     Cancelled,
+                     InvalidScene,
+                     RadiosityError,
+                     RadiosityWarning,
+                     RayBackendUnavailable,
+                     SceneTooLarge,
+                     SolverDiverged,
+)
 from .formfactors import METHODS as FORM_FACTOR_METHODS
-from .lights import AreaLight, PointLight, Sky, SunLight
-from .scene import Scene
+from .light.sources import AreaLight, PointLight, Sky, SunLight
+from .result import Result
+from .scene.scene import Scene
 from .solvers import SOLVERS
 
 __all__ = ["Scene", "bake", "Result", "PointLight", "SunLight", "AreaLight", "Sky", "RadiosityError",

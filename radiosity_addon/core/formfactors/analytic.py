@@ -4,8 +4,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .. import threads
-from ..sampling import PatchSampler
+from ..util import threads
+from ..util.sampling import PatchSampler
 from .pairs import PairIntegrator
 
 

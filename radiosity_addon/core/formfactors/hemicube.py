@@ -10,8 +10,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..hemisphere import BLOCK_RAYS, closed_rows, first_hits
-from ..sampling import to_world
+from ..rays.hemisphere import BLOCK_RAYS, closed_rows, first_hits
+from ..util.sampling import to_world
 
 
 @lru_cache(maxsize=8)

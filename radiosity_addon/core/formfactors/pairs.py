@@ -5,16 +5,16 @@ Each unordered patch pair is evaluated once, with the receiver chosen to be the 
 F[r, s] = G / A_r and F[s, r] = G / A_s, so the matrix is reciprocal by construction.
 
 Receiver quadrature adapts to proximity: ratio = diam_r / (distance - diam_s / 2); the pair uses
-1 point (centroid), or 2x2, 4x4, 8x8 Gauss points as the ratio passes REFINE levels. This keeps
+1 point (centroid), or 2x2, 4x4, 8x8 Gauss points as the ratio passes QUADRATURE_LEVELS levels. This keeps
 shared edges and near-coincident patches accurate, where centroid sampling fails.
 """
 import numpy as np
 
-from ..sampling import gauss_points
+from ..util.sampling import gauss_points
 from .kernel import point_to_polygon
 
 #: (ratio threshold, Gauss points per side)
-REFINE = ((0.25, 2), (0.75, 4), (2.0, 8))
+QUADRATURE_LEVELS = ((0.25, 2), (0.75, 4), (2.0, 8))
 PAIR_CHUNK = 200_000  # kernel evaluations per vectorised call (~200 MB of temporaries)
 
 
@@ -29,7 +29,7 @@ class PairIntegrator:
         self.visibility = visibility      # callable(origins(N,3)|None, r(N,), s(N,), rng) -> (N,) in [0,1]
         self.rays_per_pair = rays_per_pair
         self.diam = _diameter(patches.corners)
-        self._gauss = {m: gauss_points(patches.corners, m) for _, m in REFINE}
+        self._gauss = {m: gauss_points(patches.corners, m) for _, m in QUADRATURE_LEVELS}
 
     def candidate_pairs(self, i0, i1):
         """Pairs (r, s) with i in [i0,i1), j > i that can exchange light; r is the receiver."""
@@ -62,7 +62,7 @@ class PairIntegrator:
         gap = np.maximum(d - 0.5 * self.diam[s], 1e-9 * self.scale)
         ratio = self.diam[r] / gap
         level = np.zeros(len(r), dtype=np.int64)
-        for k, (threshold, _) in enumerate(REFINE, start=1):
+        for k, (threshold, _) in enumerate(QUADRATURE_LEVELS, start=1):
             level[ratio > threshold] = k
         return level
 
@@ -71,11 +71,11 @@ class PairIntegrator:
         G = np.empty(len(r))
         evals = 0
         level = self.levels(r, s)
-        for k in range(len(REFINE) + 1):
+        for k in range(len(QUADRATURE_LEVELS) + 1):
             sel = np.flatnonzero(level == k)
             if sel.size == 0:
                 continue
-            m = 1 if k == 0 else REFINE[k - 1][1]
+            m = 1 if k == 0 else QUADRATURE_LEVELS[k - 1][1]
             per = m * m
             step = max(1, PAIR_CHUNK // per)
             for a in range(0, sel.size, step):

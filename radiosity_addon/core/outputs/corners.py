@@ -1,0 +1,184 @@
+"""Values at the corners of a polygon mesh, gathered at each corner's own point.
+
+corner_radiosity(result, mesh) -> (L,3) W/m^2 leaving each face corner on the side its normal
+points to, from Result.radiosity_at: exact direct light and the final gather at the vertex, with
+the corner's (shading) normal, evaluated just inside the corner's own face (PULL_EPS ray epsilons
+towards its centre): a vertex on a crease or on a contact line (a wall's corner on the floor, a
+floor vertex on a box's edge) lies on the other surface too, and each corner reads the side it
+belongs to, as the corners of a Cycles bake do. Corners that share a vertex and a normal share one
+gather point unless short probe rays show that they see different surroundings. Where the point still lies inside another object (most
+of its rays reach one-sided backs), it is moved further, RETRY of the way, and gathered again.
+
+side_scores(result) -> (F,2,2): for each face and side, the share of the light leaving it that
+reaches another connected region of the scene, and the share that reaches anything: what a viewer
+of that side can see, used to pick the side a one-value-per-corner output shows.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidScene
+from ..scene.regions import regions
+from ..util import threads
+from ..util.arrays import row_ids
+from ..util.sampling import tangent_frames
+
+PULL_EPS = 8.0
+RETRY = (0.25, 0.6)
+#: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
+#: from a corner to its face's centre
+PROBE_DIRECTIONS = np.array([(np.cos(a) * np.sin(e), np.sin(a) * np.sin(e), np.cos(e))
+                             for e in (np.radians(45), np.radians(80)) for a in np.radians([0, 90, 180, 270])])
+PROBE_REACH = 0.25
+
+
+@dataclass
+class CornerMesh:
+    """A polygon mesh's corners in world space. corner_vertex, corner_poly: (L,) int; corner_pos,
+    corner_normal: (L,3) (unit shading normals); poly_centroid (n_polys,3); poly_face (n_polys,)
+    the core face of each polygon (-1: none, e.g. the original of a mesh whose modifiers changed its
+    topology: its corners are then free points, and poly_reflectance / poly_emission (n_polys,3)
+    give their material)."""
+    corner_vertex: np.ndarray
+    corner_poly: np.ndarray
+    corner_pos: np.ndarray
+    corner_normal: np.ndarray
+    poly_centroid: np.ndarray
+    poly_face: np.ndarray
+    poly_reflectance: np.ndarray = None
+    poly_emission: np.ndarray = None
+    corner_target: np.ndarray = None      # (L,3) where each corner's point moves towards (default:
+                                          # its polygon's centre; Blender: its loop triangle's)
+
+
+def gather_points(mesh, eps, flip=False, probe=None):
+    """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3)) of the unique
+    gather points: corner -> keys[corner]; each point's polygon is the one of its corners whose
+    centre is nearest; directions point from each gather point towards the centre of its faces
+    (for retries). flip: the back side (normals reversed).
+
+    Every corner has its own point, PULL_EPS ray epsilons into its own face (within the tangent
+    plane). Corners that share a vertex and a normal share one gather point, the mean of theirs,
+    unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
+    each point hit) tells them apart: at a contact line a floor corner under the box and one
+    beside it see different things, as the corners of a Cycles bake do."""
+    n = -mesh.corner_normal if flip else mesh.corner_normal
+    pos = mesh.corner_pos
+    target = mesh.poly_centroid[mesh.corner_poly] if mesh.corner_target is None else mesh.corner_target
+    toward = target - pos
+    toward -= np.einsum("ij,ij->i", toward, n)[:, None] * n              # stay in the tangent plane
+    dist = np.linalg.norm(toward, axis=1)
+    step = np.minimum(PULL_EPS * eps, 0.5 * dist)
+    own = pos + (step / np.maximum(dist, 1e-300))[:, None] * toward
+    cols = [mesh.corner_vertex, *np.round(n * 1e5).astype(np.int64).T]
+    if probe is not None:
+        cols.append(probe(own, n, PROBE_REACH * dist))
+    key = row_ids(*cols)
+    G = int(key.max()) + 1 if len(key) else 0
+    count = np.bincount(key, minlength=G)[:, None]
+
+    def mean(a):
+        return np.stack([np.bincount(key, weights=a[:, c], minlength=G) for c in range(3)], axis=1) / count
+    points = mean(own)
+    nrm = mean(n)
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+    # the face of each point: among the corners' polygons, the one whose centre is nearest
+    c = mesh.poly_centroid[mesh.corner_poly]
+    d2 = ((c - points[key]) ** 2).sum(axis=1)
+    order = np.lexsort((d2, key))
+    first = order[np.searchsorted(key[order], np.arange(G))]
+    return key, points, nrm, mesh.corner_poly[first], mean(c) - points
+
+
+def probe_signature(rays, points, normals, reach):
+    """(N,) int: a code of what PROBE_DIRECTIONS short rays (length `reach`) from each point see:
+    the element side each one reaches first within reach, -2 for the back of a one-sided face, -1
+    for nothing. Equal codes: the points see the same surroundings. Chunks of points in threads."""
+    code = threads.chunk_map(lambda a, b: _probe_codes(rays, points[a:b], normals[a:b], reach[a:b]), len(points),
+                             min_chunk=4096)
+    return row_ids(*np.concatenate(code).T)
+
+
+def _probe_codes(rays, points, normals, reach):
+    """(N, len(PROBE_DIRECTIONS)) int: probe_signature's code of each ray."""
+    t, b = tangent_frames(normals)
+    d = (PROBE_DIRECTIONS[None, :, :1] * t[:, None] + PROBE_DIRECTIONS[None, :, 1:2] * b[:, None]
+         + PROBE_DIRECTIONS[None, :, 2:] * normals[:, None])                    # (N,k,3)
+    k = d.shape[1]
+    o = np.repeat(points + rays.eps * normals, k, axis=0)
+    e, s, dist, lost = rays.first_hit(o, d.reshape(-1, 3))
+    return np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
+
+
+def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None, rays=None):
+    """(L,3) W/m^2 leaving each corner of `mesh` (CornerMesh) on its normal's side (the back with
+    flip=True), and (L,) bool: False where even the moved points lie inside objects.
+    target_error, rays: the gather's adaptive target and first-pass rays (Result.irradiance_at)."""
+    if len(mesh.corner_vertex) == 0:
+        return np.zeros((0, 3)), np.zeros(0, dtype=bool)
+    tracer = result.gatherer().rays
+    key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
+                                            lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
+    f = mesh.poly_face[poly]
+    H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error,
+                                    rays=rays)
+    for frac in RETRY:
+        bad = np.flatnonzero(~valid)
+        if not bad.size:
+            break
+        h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True,
+                                     target_error=target_error, rays=rays)
+        H[bad[ok]], valid[bad[ok]] = h[ok], True
+    # the irradiance is shared by a gather point's corners; each corner reflects it with its own
+    # polygon's material (corners at a material border share a point, not a colour)
+    H, valid = H[key], valid[key]
+    scene = result.scene
+    f = mesh.poly_face[mesh.corner_poly]
+    n = -mesh.corner_normal if flip else mesh.corner_normal
+    known = f >= 0
+    side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
+    B = np.zeros_like(H)
+    B[known] = scene.side_emission(f[known], side[known]) + scene.side_reflectance(f[known], side[known]) * H[known]
+    if (~known).any():
+        if mesh.poly_reflectance is None:
+            raise InvalidScene("CornerMesh: polygons without a core face need poly_reflectance and poly_emission")
+        p = mesh.corner_poly[~known]
+        B[~known] = mesh.poly_emission[p] + mesh.poly_reflectance[p] * H[~known]
+    return B, valid
+
+
+def side_scores(result):
+    """(F,2,2) per face and side: [share of its light reaching another connected region, share
+    reaching anything], area-weighted over the face's elements (0 for a side that does not exist).
+    Computed once per result (a pass over the whole transport matrix)."""
+    cached = getattr(result, "_side_scores", None)
+    if cached is not None:
+        return cached
+    result._side_scores = out = _side_scores(result)
+    return out
+
+
+def _side_scores(result):
+    scene, el, lay = result.scene, result.elements, result.layout
+    hits, same = result.transport.region_sums(regions(scene)[lay.face])
+    other = hits - same
+    out = np.zeros((scene.n_faces, 2, 2))
+    for side in (0, 1):
+        sp = lay.side_patch[:, side]
+        ok = sp >= 0
+        w = el.area[ok]
+        den = np.bincount(el.face[ok], weights=w, minlength=scene.n_faces)
+        for k, v in enumerate((other, hits)):
+            num = np.bincount(el.face[ok], weights=w * v[sp[ok]], minlength=scene.n_faces)
+            out[:, side, k] = num / np.where(den > 0, den, 1.0)
+    return out
+
+
+def check_mesh(mesh, n_faces):
+    L = len(mesh.corner_vertex)
+    for name in ("corner_pos", "corner_normal"):
+        a = getattr(mesh, name)
+        if a.shape != (L, 3) or not np.isfinite(a).all():
+            raise InvalidScene(f"CornerMesh.{name} must be a finite ({L},3) array")
+    if (mesh.poly_face >= n_faces).any():
+        raise InvalidScene("CornerMesh.poly_face refers to a face the scene does not have")
