@@ -5,7 +5,7 @@ are imported on registration, so `import radiosity_addon.core` needs no bpy."""
 
 
 def _modules():
-    from .blender import operators, panels, properties
+    from .blender.ui import operators, panels, properties
     return properties, operators, panels
 
 

@@ -1,5 +1,6 @@
 """Blender layer: a thin adapter between Blender data and the NumPy core.
 
-extract.py  Blender scene -> core Scene        write.py   core Result -> colour attributes
-job.py      prepare / run / finish one bake    properties.py, operators.py, panels.py: UI
+extract/   Blender scene -> core Scene          output/   core Result -> attributes, lightmaps, previews
+job.py     prepare / run / finish one bake      ui/       properties, operators, panels (registered)
+compat.py  what differs between Blender versions
 """

@@ -9,10 +9,13 @@ import numpy as np
 
 from ..core import Cancelled, RadiosityError, RadiosityWarning, SceneTooLarge, bake
 from ..core.progress import Progress
-from ..core.transport import check_memory
+from ..core.outputs import lightmaps
+from ..core.outputs.sides import chosen_sides, corner_values
+from ..core.transport.memory import check_memory
 from .extract import ExtractError, extract
-from . import lightmap
-from .write import chosen_sides, corner_values, render_colour_name, set_render_colour, show_preview, write_values
+from .output import lightmap
+from .output.attributes import render_colour_name, set_render_colour, write_values
+from .output.preview import show_preview
 
 #: form factors that need one-sided faces (a two-sided bake then passes every face twice)
 PAIRWISE = ("raycast", "analytic", "hemicube")
@@ -52,7 +55,7 @@ class Job:
         self.seconds = 0.0
         # lightmap output (prepare() fills `lightmaps` and `uv_created`)
         self.attribute = settings.output in ("COLOR_ATTRIBUTE", "BOTH")
-        self.lightmaps = []              # lightmap.Layout per target object
+        self.lightmaps = []              # core.outputs.lightmaps.Layout per target object
         self.uv_created = []             # UV layers prepare() made (removed again by discard())
         self.lightmap_options = dict(samples=settings.lightmap_samples, margin=settings.lightmap_margin)
         self.lightmap_pack = settings.lightmap_pack
@@ -112,7 +115,7 @@ class Job:
         """Lightmap of every target object, or their atlas (worker thread): texels on the side its
         attribute shows. Returns [(image name, (H,W,3) radiance B/pi, warnings)]."""
         out, n = [], len(self.lightmaps)
-        atlas = lightmap.Atlas(self.lightmaps[0].size) if self.lightmap_atlas and self.lightmaps else None
+        atlas = lightmaps.Atlas(self.lightmaps[0].size) if self.lightmap_atlas and self.lightmaps else None
         owner, notes = {}, []                 # (atlas) mesh -> the first object baked on it
         for k, lay in enumerate(self.lightmaps):
             sub = None if progress is None else Progress(
@@ -124,17 +127,17 @@ class Job:
             owner[lay.mesh] = lay.name
             sides = chosen_sides(self.result, self.extracted, lay.part, self.side_override.get(lay.name, "AUTO"))
             if atlas is None:
-                rgb, stats = lightmap.texel_values(self.result, self.extracted, lay, sides, progress=sub,
+                rgb, stats = lightmaps.texel_values(self.result, self.extracted, lay, sides, progress=sub,
                                                    **self.lightmap_options)
                 out.append((lay.image, rgb, _overlap_notes(lay.name, stats)))
             else:
-                tx, values, stats = lightmap.object_texels(self.result, self.extracted, lay, sides, progress=sub,
+                tx, values, stats = lightmaps.object_texels(self.result, self.extracted, lay, sides, progress=sub,
                                                            **self.lightmap_options)
                 atlas.add(lay.name, tx, values)
                 notes.extend(_overlap_notes(lay.name, stats))
                 del tx
         if atlas is not None:
-            out.append((lightmap.ATLAS_NAME, atlas.image(self.lightmap_options["margin"]), notes + atlas.notes()))
+            out.append((lightmap.ATLAS_NAME, atlas.image(self.lightmap_options["margin"]), notes + atlas.notes(lightmap.ATLAS_NAME, lightmap.UV_NAME)))
         return out
 
     def discard(self):

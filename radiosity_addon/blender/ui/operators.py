@@ -6,16 +6,16 @@ the southwell (shooting) solver the viewport shows the radiosity converging in a
 attribute, removed again when the bake ends or is cancelled.
 
 bpy.ops.radiosity.render_preview(): the opt-in to render with the baked light (a view-layer material
-override); bpy.ops.radiosity.clear_preview() undoes it and the viewport preview (see write.py)."""
+override); bpy.ops.radiosity.clear_preview() undoes it and the viewport preview (see output/preview.py)."""
 import time
 import traceback
 
 import bpy
 
-from ..core import Cancelled
-from .job import BakeError, Worker, prepare
-from .lightmap import clear_texture_preview
-from .write import ProgressPreview, clear_preview, render_preview
+from ...core import Cancelled
+from ..job import BakeError, Worker, prepare
+from ..output.lightmap import clear_texture_preview
+from ..output.preview import ProgressPreview, clear_preview, render_preview
 
 
 #: events that reach the viewport during an interactive bake (everything else is held back)

@@ -1,7 +1,7 @@
 """3D viewport sidebar (N panel) tab "Radiosity": settings, presets, Bake button, last bake stats."""
 import bpy
 
-from .write import render_preview_on
+from ..output.preview import render_preview_on
 
 
 class RADIOSITY_PT_bake(bpy.types.Panel):

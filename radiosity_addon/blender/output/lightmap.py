@@ -14,24 +14,25 @@ does the new one become both, as Blender makes its first one).
 
 Stages, as for attributes (job.py): prepare_uv() on the main thread before the worker starts (it is
 undone by discard_uv() when the bake does not finish); layout() reads the evaluated mesh's UVs and
-loop triangles (main thread); texel_values() rasterises and gathers in the worker (NumPy only, core
-texels.py): every covered texel is gathered at its own surface points with their shading normals,
-on the side the colour attribute shows (write.chosen_sides), invalid sub-samples (inside other
-objects) resolved from the visible part, then dilated; write_image() and save_exr() at the end.
+loop triangles (main thread); core.outputs.lightmaps.texel_values() rasterises and gathers in the
+worker (NumPy only, core/outputs/lightmaps.py and texels.py): every covered texel is gathered at its own surface points with their
+shading normals, on the side the colour attribute shows (core.outputs.sides.chosen_sides), invalid
+sub-samples (inside other objects) resolved from the visible part, then dilated; write_image() and
+save_exr() at the end.
 An atlas gathers every object as texel_values() does (object_texels(): its own missing texels
-dilated from its own values only), Atlas.add() lays them into one image, noting texels that two
+dilated from its own values only), core.outputs.lightmaps.Atlas.add() lays them into one image, noting texels that two
 objects' islands share, and Atlas.image() dilates into the texels no object covers.
 """
 import contextlib
 import io
 import os
-from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
-from ..core.texels import dilate, rasterize, texel_inset, texel_radiosity
-from .extract import _mesh_arrays, _polygon_geometry
+from ...core.outputs.lightmaps import Layout
+from ..extract.meshes import _mesh_arrays, _polygon_geometry
+from .preview import SHADING, show_preview
 
 UV_NAME = "RadiosityLightmap"
 IMAGE_FORMAT = "{} Radiosity"
@@ -177,18 +178,6 @@ def discard_uv(created):
     created.clear()
 
 
-@dataclass
-class Layout:
-    """One object's lightmap as the worker needs it (NumPy only)."""
-    name: str                 # object name
-    part: object              # extract.MeshPart of the object (its evaluated mesh)
-    size: int                 # pixels per side
-    uv: np.ndarray            # (L,2) UV_NAME coordinates of the evaluated mesh's corners
-    triangles: np.ndarray     # (T,3) corner indices of its loop triangles
-    image: str = ""           # the image it is baked into: IMAGE_FORMAT.format(name), or ATLAS_NAME
-    mesh: str = ""            # name_full of its mesh data (linked duplicates share one)
-
-
 def layout(part, size, depsgraph, atlas=False):
     """Layout of a MeshPart from its object's evaluated mesh (main thread)."""
     obj = part.obj
@@ -207,126 +196,6 @@ def layout(part, size, depsgraph, atlas=False):
         obj.evaluated_get(depsgraph).to_mesh_clear()
     return Layout(obj.name, part, int(size), uv.reshape(-1, 2), tri.reshape(-1, 3),
                   ATLAS_NAME if atlas else image_name(obj), obj.data.name_full)
-
-
-def margin_rings(margin):
-    """Dilation rings: past the margin, enough for bilinear filtering and the first mip levels."""
-    return max(4, 2 * int(margin) + 2)
-
-
-def _gather(result, extracted, lay, sides, samples, progress):
-    """Texels of one object's UV layout and their gathered B/pi ((H,W,3) float32, filled (H,W))."""
-    from .write import _side_faces
-
-    part = lay.part
-    corner_poly = np.repeat(np.arange(part.n_polys), part.loop_total)
-    tx = rasterize(lay.uv, part.corner_pos, part.corner_normal, corner_poly, lay.triangles, lay.size, lay.size,
-                   samples=samples, inset=texel_inset(result.scene))
-    sides = np.asarray(sides, dtype=np.int64)
-    poly_face = part.poly_face
-    if (sides == 1).any():
-        back_faces, _ = _side_faces(extracted, part, 1)
-        poly_face = np.where(sides == 1, back_faces, part.poly_face)
-        back = sides[tx.poly] == 1
-        tx.normals[back] *= -1
-    B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission)
-    return tx, B / np.pi, filled
-
-
-def _stats(tx, filled):
-    n = int(filled.sum())
-    return dict(texels=len(tx), filled=n, overlaps=tx.overlaps, missing=int(len(tx) - n))
-
-
-def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None):
-    """(H,W,3) float32 radiance B/pi and stats of one object's lightmap (worker thread, NumPy only).
-    sides: write.chosen_sides() of its part: each texel shows the side its polygon's attribute
-    shows. Texels outside the islands are dilated for margin_rings(margin) rings, then set to the
-    mean of the filled ones (mip levels do not darken towards black)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
-    image, reached = dilate(B, filled, margin_rings(margin))
-    if filled.any():
-        image[~reached] = image[filled].mean(axis=0)
-    return image.astype(np.float32), _stats(tx, filled)
-
-
-def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None):
-    """(Texels, (N,3) float32 radiance B/pi of its N covered texels, stats) of one object of an atlas
-    (worker thread): the values texel_values() gives those texels in the object's own image; texels
-    of its islands whose sub-samples all lie inside other objects are dilated from this object's
-    values only (in a crop around its islands, which the dilation cannot leave)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
-    rings = margin_rings(margin)
-    W, H = lay.size, lay.size
-    i, j = tx.ij
-    if not len(tx):
-        return tx, np.zeros((0, 3), np.float32), _stats(tx, filled)
-    i0, i1 = max(int(i.min()) - rings - 1, 0), min(int(i.max()) + rings + 2, W)
-    j0, j1 = max(int(j.min()) - rings - 1, 0), min(int(j.max()) + rings + 2, H)
-    crop, done = B[j0:j1, i0:i1], filled[j0:j1, i0:i1]
-    image, reached = dilate(crop, done, rings)
-    if done.any():
-        image[~reached] = image[done].mean(axis=0)
-    return tx, image[j - j0, i - i0].astype(np.float32), _stats(tx, filled)
-
-
-class Atlas:
-    """One image shared by several objects (worker thread, NumPy only): add() each object's covered
-    texels and values; a texel that two objects cover shows the one covering more of it (the one
-    added first on a tie), and the pair is noted (clashes). image() dilates into the texels no
-    object covers, never into another object's."""
-
-    def __init__(self, size):
-        n = int(size) ** 2
-        self.size = int(size)
-        self.values = np.zeros((n, 3), np.float32)
-        self.coverage = np.zeros(n)                   # coverage of the texel by the object it shows
-        self.first = np.full(n, -1, np.int32)         # first object covering the texel
-        self.inside = np.zeros(n, np.int64)           # sub-samples inside an island so far (bit mask)
-        self.names = []
-        #: {(earlier object, later object): [shared texels, of those with a sub-sample inside both]}
-        self.clashes = {}
-
-    def add(self, name, tx, values):
-        k = len(self.names)
-        self.names.append(name)
-        t = tx.texel
-        mine = (tx.inside.astype(np.int64) << np.arange(tx.inside.shape[1], dtype=np.int64)).sum(axis=1)
-        prev = self.first[t]
-        hit = np.flatnonzero(prev >= 0)
-        for a in np.unique(prev[hit]):
-            sel = hit[prev[hit] == a]
-            both = int(((self.inside[t[sel]] & mine[sel]) != 0).sum())
-            self.clashes[(int(a), k)] = [len(sel), both]
-        take = tx.coverage > self.coverage[t]
-        self.values[t[take]] = values[take]
-        self.coverage[t[take]] = tx.coverage[take]
-        self.first[t[prev < 0]] = k
-        self.inside[t] |= mine
-
-    def image(self, margin=1):
-        """(H,W,3) float32 radiance: the objects' texels as added, the others dilated from them for
-        margin_rings(margin) rings, the rest the mean of the covered ones."""
-        W = self.size
-        covered = (self.first >= 0).reshape(W, W)
-        image, reached = dilate(self.values.reshape(W, W, 3), covered, margin_rings(margin))
-        if covered.any():
-            image[~reached] = image[covered].mean(axis=0)
-        return image.astype(np.float32)
-
-    def notes(self):
-        """Warnings for the user: objects whose islands overlap or share texels."""
-        out = []
-        for (a, b), (shared, both) in self.clashes.items():
-            A, B = self.names[a], self.names[b]
-            if both:
-                out.append(f"The UV islands of '{A}' and '{B}' overlap in '{ATLAS_NAME}': {shared} texel(s) are "
-                           f"covered by both and show only one of them. Lay their UV maps '{UV_NAME}' out apart, "
-                           "or remove those UV maps so that the bake packs them together")
-            else:
-                out.append(f"'{A}' and '{B}' share {shared} border texel(s) in '{ATLAS_NAME}' (their UV islands "
-                           "are less than a texel apart): each shows the object covering more of it")
-        return out
 
 
 # --------------------------------------------------------------------------- images (main thread)
@@ -410,9 +279,7 @@ def show_texture_preview(context, objects, images=None):
     images: {object name: image name} (default image_name(obj); an atlas: ATLAS_NAME for all).
     Renders do not change (the node is linked to nothing). Returns the names of objects without a
     material with a node tree (they cannot show it)."""
-    from .write import show_preview
-
-    if context.screen is None:           # no viewport to show it in (as write.show_preview)
+    if context.screen is None:           # no viewport to show it in (as preview.show_preview)
         return []
     bare = []
     for obj in objects:
@@ -453,16 +320,14 @@ def _shadings(context):
 
 def untexture_viewports(context):
     """Viewports showing the lightmap preview show the attribute preview's shading instead, which
-    write.show_preview / clear_preview know."""
-    from .write import SHADING
-
+    preview.show_preview / clear_preview know."""
     for s in _shadings(context):
         if (s.type, s.color_type, s.light) == TEXTURE_SHADING:
             s.color_type = SHADING[1]
 
 
 def clear_texture_preview(context):
-    """Undo show_texture_preview (before write.clear_preview, which then restores the viewports):
+    """Undo show_texture_preview (before preview.clear_preview, which then restores the viewports):
     preview nodes removed, active nodes and UV layers given back. True when something was undone."""
     undone = False
     for mat in bpy.data.materials:

@@ -1,0 +1,174 @@
+"""Materials -> reflectance and emission: the shader walk (material_properties), the Base Color's
+image and its per-face mean over the UVs (base_color_image, face_texture_means), image means, sRGB.
+
+Colours are linear RGB (Blender's scene-linear space).
+- reflectance: Principled BSDF Base Color x (1 - Metallic) x (1 - Transmission), Diffuse BSDF Color,
+  material.diffuse_color without nodes, an Image Texture on a colour input -> its mean linear colour,
+  and on the Base Color of a UV-mapped mesh -> its mean over each face's UV area.
+- emission (exitance, W/m^2) = pi x radiance; Cycles' Emission / Principled emission of colour C and
+  strength S has radiance S*C.
+"""
+import math
+
+import numpy as np
+
+from ..compat import node_tree
+
+#: Cycles' colour of a surface without a material.
+DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
+
+
+def _srgb_to_linear(c):
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def image_mean(image):
+    """Mean linear RGB of an image (8-bit sRGB images are linearised per pixel)."""
+    n = image.size[0] * image.size[1]
+    if n == 0:
+        return None
+    px = np.empty(n * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    rgb = px.reshape(n, image.channels)[:, :3].astype(np.float64)
+    if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
+        rgb = _srgb_to_linear(rgb)
+    return rgb.mean(axis=0)
+
+
+def _socket_color(socket, notes):
+    """Linear RGB of a colour input: its value, or what a linked RGB / Image Texture node gives."""
+    if socket.is_linked:
+        node = socket.links[0].from_node
+        if node.type == "TEX_IMAGE" and node.image is not None:
+            mean = image_mean(node.image)
+            if mean is not None:
+                return mean
+        if node.type == "RGB":
+            return np.array(node.outputs[0].default_value[:3], dtype=np.float64)
+        notes.add(f"a '{node.name}' node drives '{socket.name}': its unlinked value is used")
+    return np.array(socket.default_value[:3], dtype=np.float64)
+
+
+def base_color_image(mat):
+    """The Image Texture driving the Base Color (Principled) or Color (Diffuse) of the shader on a
+    material's output, or None. Its per-face average replaces the image mean in extract()."""
+    tree = getattr(mat, "node_tree", None) if mat is not None else None
+    if tree is None:
+        return None
+    outs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
+    out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)
+    if out is None or not out.inputs["Surface"].is_linked:
+        return None
+    shader = out.inputs["Surface"].links[0].from_node
+    name = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}.get(shader.type)
+    sock = shader.inputs[name] if name else None
+    if sock is None or not sock.is_linked:
+        return None
+    node = sock.links[0].from_node
+    if node.type != "TEX_IMAGE" or node.image is None or node.inputs["Vector"].is_linked:
+        return None
+    return node.image if node.image.size[0] * node.image.size[1] > 0 else None
+
+
+def _image_texels(image):
+    """(H, W, 3) linear RGB texels of an image."""
+    w, h = image.size
+    px = np.empty(w * h * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    rgb = px.reshape(h, w, image.channels)[..., :3].astype(np.float64)
+    if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
+        rgb = _srgb_to_linear(rgb)
+    return rgb
+
+
+#: Barycentric sample points per triangle of a face's UV fan: the centroid and six around it, all strictly
+#: inside (a point on an edge would read the neighbouring texel).
+_BARY = np.array([[1, 1, 1], [4, 1, 1], [1, 4, 1], [1, 1, 4], [1, 3, 3], [3, 1, 3], [3, 3, 1]], float)
+_BARY /= _BARY.sum(axis=1, keepdims=True)
+
+
+def face_texture_means(texels, uv, loop_start, loop_total, polys):
+    """Mean texel colour (len(polys),3) over each polygon's UV area: 7 points per fan triangle,
+    weighted by the triangle's UV area, nearest texel, repeat wrapping (the Image Texture default)."""
+    n = loop_total[polys] - 2
+    tri_poly = np.repeat(np.arange(len(polys)), n)
+    k = np.arange(len(tri_poly)) - np.repeat(np.cumsum(n) - n, n) + 1
+    first = loop_start[polys][tri_poly]
+    a, b, c = uv[first], uv[first + k], uv[first + k + 1]
+    w = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    pts = _BARY[None, :, :1] * a[:, None] + _BARY[None, :, 1:2] * b[:, None] + _BARY[None, :, 2:] * c[:, None]
+    h, wd = texels.shape[:2]
+    col = texels[(np.floor(pts[..., 1] * h).astype(np.int64) % h),
+                 (np.floor(pts[..., 0] * wd).astype(np.int64) % wd)].mean(axis=1)       # (T,3)
+    w = np.where(w.sum() > 0, w, 1.0) + 1e-300
+    num = np.stack([np.bincount(tri_poly, weights=col[:, j] * w, minlength=len(polys)) for j in range(3)], 1)
+    return num / np.bincount(tri_poly, weights=w, minlength=len(polys))[:, None]
+
+
+def _socket_value(socket, notes):
+    if socket.is_linked:
+        notes.add(f"'{socket.name}' is driven by a node: its unlinked value is used")
+    return float(socket.default_value)
+
+
+def _backfacing(socket):
+    """True when `socket` is driven straight by a Geometry node's Backfacing output."""
+    if not socket.is_linked:
+        return False
+    link = socket.links[0]
+    return link.from_node.type == "NEW_GEOMETRY" and link.from_socket.name == "Backfacing"
+
+
+def _shader(socket, notes, depth=0, back=False):
+    """(reflectance RGB, emitted radiance RGB W/(m^2 sr)) of the shader linked to `socket`, seen
+    from the front of a face or, back=True, from its back (a Mix Shader on Geometry > Backfacing)."""
+    zero = np.zeros(3)
+    if not socket.is_linked or depth > 16:
+        return zero, zero
+    node = socket.links[0].from_node
+    inp = node.inputs
+    if node.type == "BSDF_PRINCIPLED":
+        rho = _socket_color(inp["Base Color"], notes)
+        rho = rho * (1 - _socket_value(inp["Metallic"], notes)) * (1 - _socket_value(inp["Transmission Weight"], notes))
+        emit = _socket_color(inp["Emission Color"], notes) * _socket_value(inp["Emission Strength"], notes)
+        return rho, emit
+    if node.type == "BSDF_DIFFUSE":
+        return _socket_color(inp["Color"], notes), zero
+    if node.type == "EMISSION":
+        return zero, _socket_color(inp["Color"], notes) * _socket_value(inp["Strength"], notes)
+    if node.type == "ADD_SHADER":
+        a, b = _shader(inp[0], notes, depth + 1, back), _shader(inp[1], notes, depth + 1, back)
+        if a is None or b is None:
+            return None
+        return a[0] + b[0], a[1] + b[1]
+    if node.type == "MIX_SHADER":
+        if _backfacing(inp[0]):
+            t = 1.0 if back else 0.0
+        else:
+            t = 0.5 if inp[0].is_linked else float(inp[0].default_value)
+            if inp[0].is_linked:
+                notes.add("a Mix Shader factor is driven by a node: 0.5 is used")
+        a, b = _shader(inp[1], notes, depth + 1, back), _shader(inp[2], notes, depth + 1, back)
+        if a is None or b is None:
+            return None
+        return (1 - t) * a[0] + t * b[0], (1 - t) * a[1] + t * b[1]
+    notes.add(f"shader '{node.name}' ({node.type}) is not understood: its viewport colour is used")
+    return None
+
+
+def material_properties(mat, notes, back=False):
+    """(reflectance, exitance W/m^2) of a material on the front of a face (back=True: its back,
+    which differs where the material mixes on Geometry > Backfacing); `notes` collects the
+    approximations made."""
+    if mat is None:
+        return np.array(DEFAULT_REFLECTANCE), np.zeros(3)
+    tree = node_tree(mat)
+    out = None
+    if tree is not None:
+        outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
+        out = next((n for n in outputs if n.is_active_output), outputs[0] if outputs else None)
+    found = _shader(out.inputs["Surface"], notes, back=back) if out is not None else None
+    if found is None:
+        return np.array(mat.diffuse_color[:3], dtype=np.float64), np.zeros(3)
+    rho, radiance = found
+    return rho, math.pi * radiance

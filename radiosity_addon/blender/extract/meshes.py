@@ -1,0 +1,265 @@
+"""Meshes -> core faces: MeshPart and Extracted, mesh arrays, corner normals, polygon geometry, the
+core faces (bent polygons fanned), the _Builder that accumulates them, the original corners.
+
+The world space of the evaluated, modified meshes is used as is.
+Two-sided mode marks every face two-sided (Scene(two_sided=...): it receives, reflects and emits on
+both sides, as in Cycles); for the pairwise form factors, which need one-sided faces, every face
+is passed twice instead (as is and reversed). Per mesh, the corners' world positions and shading
+normals (Blender's corner normals: flat, smooth, sharp edges, custom normals) are kept for the
+final gather at the corners (core.outputs.corners).
+"""
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from ...core import Scene
+from ...core.outputs.corners import CornerMesh
+from ...core.scene.scene import PLANARITY_TOLERANCE
+from .materials import _image_texels, base_color_image, face_texture_means, image_mean, material_properties
+
+MAX_REFLECTANCE = 0.999
+#: Faces smaller than this fraction of their object's size squared are skipped as degenerate.
+DEGENERATE_AREA = 1e-12
+
+
+@dataclass
+class MeshPart:
+    """One visible mesh's polygons in the core scene."""
+    obj: bpy.types.Object        # original object (None for an instance: takes part, not written)
+    n_polys: int
+    poly_offset: int             # first global polygon index
+    corner_pos: np.ndarray       # (L,3) world position of every face corner of the evaluated mesh
+    corner_vert: np.ndarray      # (L,) vertex index per corner
+    corner_edge: np.ndarray      # (L,) edge index per corner
+    loop_start: np.ndarray       # (n_polys,)
+    loop_total: np.ndarray       # (n_polys,)
+    poly_normal: np.ndarray      # (n_polys,3) world space
+    poly_area: np.ndarray        # (n_polys,) m^2, world space
+    material_index: np.ndarray   # (n_polys,)
+    sharp_edge: np.ndarray       # (E,) bool
+    matches_original: bool       # evaluated topology == obj.data topology
+    corner_normal: np.ndarray = None   # (L,3) world-space unit shading normal of every corner
+    poly_face: np.ndarray = None       # (n_polys,) core face of each polygon (its front), -1 if skipped
+    poly_reflectance: np.ndarray = None    # (n_polys,3)
+    poly_emission: np.ndarray = None       # (n_polys,3) W/m^2
+    original: CornerMesh = None    # the original mesh's corners when modifiers changed the topology
+    corner_target: np.ndarray = None   # (L,3) centre of the loop triangle each corner is baked on
+    skipped: int = 0             # degenerate polygons left out
+
+    def corner_mesh(self):
+        """The core.outputs.corners.CornerMesh of this mesh's corners (the original mesh's when modifiers
+        changed its topology: those corners are free points of the gather)."""
+        if not self.matches_original:
+            return self.original
+        poly_of = np.repeat(np.arange(self.n_polys), self.loop_total)
+        centroid = np.stack([np.bincount(poly_of, weights=self.corner_pos[:, k], minlength=self.n_polys)
+                             for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
+        return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
+                          self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target)
+
+
+@dataclass
+class Extracted:
+    scene: Scene
+    parts: list                       # MeshPart per visible mesh
+    targets: list                     # the MeshParts to write (selected meshes)
+    face_poly: np.ndarray             # (F,) global polygon index of each core face
+    face_side: np.ndarray             # (F,) 0 = the side the normal points to, 1 = the back side
+    two_sided: bool                   # both sides baked (natively, or as duplicated faces)
+    one_sided_area: float             # m^2, each polygon counted once
+    reports: list = field(default_factory=list)
+
+
+def _mesh_arrays(matrix, mesh):
+    def get(coll, attr, n, dtype, width=1):
+        a = np.empty(n * width, dtype=dtype)
+        coll.foreach_get(attr, a)
+        return a.reshape(n, width) if width > 1 else a
+
+    m = np.array(matrix)
+    co = get(mesh.vertices, "co", len(mesh.vertices), np.float64, 3)
+    co = co @ m[:3, :3].T + m[:3, 3]
+    npoly, nloop = len(mesh.polygons), len(mesh.loops)
+    corner_vert = get(mesh.loops, "vertex_index", nloop, np.int64)
+    corner_edge = get(mesh.loops, "edge_index", nloop, np.int64)
+    loop_start = get(mesh.polygons, "loop_start", npoly, np.int64)
+    loop_total = get(mesh.polygons, "loop_total", npoly, np.int64)
+    material_index = get(mesh.polygons, "material_index", npoly, np.int64)
+    sharp = np.zeros(len(mesh.edges), dtype=bool)
+    attr = mesh.attributes.get("sharp_edge")
+    if attr is not None and attr.domain == "EDGE" and len(sharp):
+        attr.data.foreach_get("value", sharp)
+    return co, corner_vert, corner_edge, loop_start, loop_total, material_index, sharp
+
+
+def _loop_triangle_centres(mesh, co):
+    """(L,3) centre of the first of Blender's loop triangles that holds each corner: a vertex
+    colour bake evaluates a corner on that triangle, so the gather leans towards its centre."""
+    mesh.calc_loop_triangles()
+    tri = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
+    mesh.loop_triangles.foreach_get("loops", tri)
+    tri = tri.reshape(-1, 3)
+    cv = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", cv)
+    centre = co[cv[tri]].mean(axis=1)
+    out = np.zeros((len(mesh.loops), 3))
+    order = np.arange(len(tri))[::-1]             # the first triangle holding a loop wins
+    for k in range(3):
+        out[tri[order, k]] = centre[order]
+    return out
+
+
+def corner_normals(matrix, mesh):
+    """(L,3) world-space unit shading normals of a mesh's corners (Blender 4.1+ corner_normals:
+    flat faces, smooth shading, sharp edges and custom normals), by the inverse transpose."""
+    n = np.empty(3 * len(mesh.loops))
+    mesh.corner_normals.foreach_get("vector", n)
+    m = np.linalg.inv(np.array(matrix)[:3, :3]).T
+    n = n.reshape(-1, 3) @ m.T
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+
+
+def _polygon_geometry(corner_pos, loop_start, loop_total):
+    """Newell normal (unit) and area of every polygon, vectorised over corners."""
+    poly_of = np.repeat(np.arange(len(loop_start)), loop_total)
+    nxt = np.arange(len(corner_pos)) + 1
+    last = loop_start + loop_total - 1
+    nxt[last] = loop_start
+    cross = np.cross(corner_pos, corner_pos[nxt])
+    nvec = np.stack([np.bincount(poly_of, weights=cross[:, k], minlength=len(loop_start)) for k in range(3)], 1)
+    twice = np.linalg.norm(nvec, axis=1)
+    normal = nvec / np.maximum(twice, 1e-300)[:, None]
+    return normal, 0.5 * twice
+
+
+def _core_faces(corner_pos, corner_vert, loop_start, loop_total, normal, ok):
+    """Vertex-index lists for the core and the polygon each comes from. Polygons bent beyond the
+    core's planarity tolerance are split into a triangle fan (one core face per triangle)."""
+    poly_of = np.repeat(np.arange(len(loop_start)), loop_total)
+    centre = np.stack([np.bincount(poly_of, weights=corner_pos[:, k]) for k in range(3)], 1) / loop_total[:, None]
+    dev = np.abs(np.einsum("lk,lk->l", corner_pos - centre[poly_of], normal[poly_of]))
+    lo, hi = corner_pos.min(axis=0), corner_pos.max(axis=0)
+    dev_max = np.maximum.reduceat(dev, loop_start) if len(dev) else dev
+    size = np.maximum.reduceat(np.linalg.norm(corner_pos - centre[poly_of], axis=1), loop_start)
+    # half the core's tolerance (its "size" is the bounding box, this one the centre distance)
+    bent = (loop_total > 3) & (dev_max > 0.5 * PLANARITY_TOLERANCE * np.maximum(size, 1e-12 * np.linalg.norm(hi - lo)))
+    faces, owner = [], []
+    for p in np.flatnonzero(ok):     # per-polygon loop: a list of index lists is what the core takes
+        idx = corner_vert[loop_start[p]:loop_start[p] + loop_total[p]]
+        if bent[p]:
+            faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+            owner.extend([p] * (len(idx) - 2))
+        else:
+            faces.append(idx)
+            owner.append(p)
+    return faces, np.array(owner, dtype=np.int64)
+
+
+class _Builder:
+    """Accumulates the meshes' core faces; one add() per mesh (object or instance)."""
+
+    def __init__(self, two_sided, notes, reports, duplicate=False):
+        self.two_sided, self.notes, self.reports, self.duplicate = two_sided, notes, reports, duplicate
+        self.parts, self.verts, self.faces, self.rho, self.emit, self.face_poly, self.face_side = \
+            [], [], [], [], [], [], []
+        self.rho_back, self.emit_back = [], []
+        self.n_verts = self.n_polys = 0
+        self.one_sided_area = 0.0
+
+    def add(self, obj, label, ob_eval, matrix):
+        """obj: the original object to write later (None for an instance, which only takes part)."""
+        mesh = ob_eval.to_mesh()
+        try:
+            co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
+            cnormal = corner_normals(matrix, mesh)
+            ctarget = _loop_triangle_centres(mesh, co)
+            matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
+                                           and len(mesh.loops) == len(obj.data.loops))
+            slots = [s.material for s in ob_eval.material_slots]
+            mat_props = [material_properties(m, self.notes) for m in slots] or [material_properties(None, self.notes)]
+            back_props = [material_properties(m, self.notes, back=True) for m in slots] or mat_props
+            images = [base_color_image(m) for m in slots]
+            uv = None
+            if any(images) and mesh.uv_layers.active is not None:
+                uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
+                mesh.uv_layers.active.data.foreach_get("uv", uv)
+                uv = uv.reshape(-1, 2)
+                texels = {id(im): _image_texels(im) for im in images if im is not None}
+        finally:
+            ob_eval.to_mesh_clear()
+        corner_pos = co[cvert]
+        normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
+        # a mirrored object (negative determinant) reverses the winding in world space; Blender and
+        # Cycles keep its normals, so the front is then the clockwise side
+        mirrored = np.linalg.det(np.array(matrix)[:3, :3]) < 0
+        if mirrored:
+            normal = -normal
+        part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
+                        mat_idx, sharp, matches, corner_normal=cnormal, corner_target=ctarget)
+        self.parts.append(part)
+        if len(lstart) == 0:
+            return
+        size = float(np.ptp(co, axis=0).max()) if len(co) else 0.0
+        ok = area > DEGENERATE_AREA * max(size, 1e-6) ** 2
+        part.skipped = int((~ok).sum())
+        if part.skipped:
+            self.reports.append(f"'{label}': skipped {part.skipped} degenerate face(s) (zero area)")
+        mats = np.clip(mat_idx, 0, len(mat_props) - 1)
+        r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
+        e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
+        rb_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in back_props])
+        eb_obj = np.array([np.maximum(e, 0.0) for _, e in back_props])
+        if any((r >= 1).any() for r, _ in mat_props):
+            self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
+        r_poly = r_obj[mats]
+        if uv is not None:     # image textures on Base Color: their mean over each face's UV area
+            for m, image in enumerate(images):
+                sel = np.flatnonzero(mats == m) if image is not None else ()
+                if len(sel):
+                    mean = image_mean(image)
+                    scale = np.divide(r_obj[m], mean, out=np.zeros(3), where=mean > 0)
+                    face = face_texture_means(texels[id(image)], uv, lstart, ltotal, sel)
+                    r_poly[sel] = np.clip(face * scale, 0.0, MAX_REFLECTANCE)
+        elif any(images):
+            self.notes.add(f"'{label}' has an image texture but no UV map: the image's mean colour is used")
+        polys, gpoly = _core_faces(corner_pos, cvert + self.n_verts, lstart, ltotal, normal, ok)
+        if mirrored:
+            polys = [p[::-1] for p in polys]
+        mats_f = mats[gpoly]
+        part.poly_reflectance, part.poly_emission = r_poly, e_obj[mats]
+        part.poly_face = np.full(len(lstart), -1, dtype=np.int64)
+        first = np.unique(gpoly, return_index=True)[1]          # a bent polygon's first triangle
+        part.poly_face[gpoly[first]] = len(self.faces) + first
+        if obj is not None and not matches:
+            part.original = _original_corners(obj, r_obj, e_obj)
+        gpoly = gpoly + self.n_polys
+        self.verts.append(co)
+        # the back side: the material seen from behind, where it differs (Backfacing mixes)
+        rb_poly = np.where((rb_obj != r_obj).any(axis=1)[mats][:, None], rb_obj[mats], r_poly)
+        for side in ((0, 1) if self.duplicate and self.two_sided else (0,)):
+            self.faces.extend(p if side == 0 else p[::-1] for p in polys)
+            self.rho.append((r_poly if side == 0 else rb_poly)[gpoly - self.n_polys])
+            self.emit.append((e_obj if side == 0 else eb_obj)[mats_f])
+            if side == 0:
+                self.rho_back.append(rb_poly[gpoly - self.n_polys])
+                self.emit_back.append(eb_obj[mats_f])
+            self.face_poly.append(gpoly)
+            self.face_side.append(np.full(len(gpoly), side))
+        self.one_sided_area += float(area[ok].sum())
+        self.n_verts += len(co)
+        self.n_polys += len(lstart)
+
+
+def _original_corners(obj, r_obj, e_obj):
+    """CornerMesh of an object's original mesh (world space) with its materials, for a mesh whose
+    modifiers changed the topology: the attribute lives on these corners."""
+    mesh = obj.data
+    co, cvert, _, lstart, ltotal, mat_idx, _ = _mesh_arrays(obj.matrix_world, mesh)
+    poly_of = np.repeat(np.arange(len(lstart)), ltotal)
+    pos = co[cvert]
+    centroid = np.stack([np.bincount(poly_of, weights=pos[:, k], minlength=len(lstart)) for k in range(3)],
+                        axis=1) / np.maximum(ltotal, 1)[:, None]
+    mats = np.clip(mat_idx, 0, len(r_obj) - 1)
+    return CornerMesh(cvert, poly_of, pos, corner_normals(obj.matrix_world, mesh), centroid,
+                      np.full(len(lstart), -1, dtype=np.int64), r_obj[mats], e_obj[mats])
