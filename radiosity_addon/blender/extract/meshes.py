@@ -169,74 +169,45 @@ class _Builder:
 
     def add(self, obj, label, ob_eval, matrix):
         """obj: the original object to write later (None for an instance, which only takes part)."""
-        mesh = ob_eval.to_mesh()
-        try:
-            co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
-            cnormal = corner_normals(matrix, mesh)
-            ctarget = _loop_triangle_centres(mesh, co)
-            matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
-                                           and len(mesh.loops) == len(obj.data.loops))
-            slots = [s.material for s in ob_eval.material_slots]
-            mat_props = [material_properties(m, self.notes) for m in slots] or [material_properties(None, self.notes)]
-            back_props = [material_properties(m, self.notes, back=True) for m in slots] or mat_props
-            images = [base_color_image(m) for m in slots]
-            uv = None
-            if any(images) and mesh.uv_layers.active is not None:
-                uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
-                mesh.uv_layers.active.data.foreach_get("uv", uv)
-                uv = uv.reshape(-1, 2)
-                texels = {id(im): _image_texels(im) for im in images if im is not None}
-        finally:
-            ob_eval.to_mesh_clear()
-        corner_pos = co[cvert]
-        normal, area = _polygon_geometry(corner_pos, lstart, ltotal)
+        m = _read_mesh(obj, ob_eval, matrix, self.notes)
+        normal, area = _polygon_geometry(m.corner_pos, m.lstart, m.ltotal)
         # a mirrored object (negative determinant) reverses the winding in world space; Blender and
         # Cycles keep its normals, so the front is then the clockwise side
         mirrored = np.linalg.det(np.array(matrix)[:3, :3]) < 0
         if mirrored:
             normal = -normal
-        part = MeshPart(obj, len(lstart), self.n_polys, corner_pos, cvert, cedge, lstart, ltotal, normal, area,
-                        mat_idx, sharp, matches, corner_normal=cnormal, corner_target=ctarget)
+        part = MeshPart(obj, len(m.lstart), self.n_polys, m.corner_pos, m.cvert, m.cedge, m.lstart, m.ltotal,
+                        normal, area, m.mat_idx, m.sharp, m.matches, corner_normal=m.cnormal,
+                        corner_target=m.ctarget)
         self.parts.append(part)
-        if len(lstart) == 0:
+        if len(m.lstart) == 0:
             return
-        size = float(np.ptp(co, axis=0).max()) if len(co) else 0.0
+        size = float(np.ptp(m.co, axis=0).max()) if len(m.co) else 0.0
         ok = area > DEGENERATE_AREA * max(size, 1e-6) ** 2
         part.skipped = int((~ok).sum())
         if part.skipped:
             self.reports.append(f"'{label}': skipped {part.skipped} degenerate face(s) (zero area)")
-        mats = np.clip(mat_idx, 0, len(mat_props) - 1)
-        r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in mat_props])
-        e_obj = np.array([np.maximum(e, 0.0) for _, e in mat_props])
-        rb_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in back_props])
-        eb_obj = np.array([np.maximum(e, 0.0) for _, e in back_props])
-        if any((r >= 1).any() for r, _ in mat_props):
-            self.notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
-        r_poly = r_obj[mats]
-        if uv is not None:     # image textures on Base Color: their mean over each face's UV area
-            for m, image in enumerate(images):
-                sel = np.flatnonzero(mats == m) if image is not None else ()
-                if len(sel):
-                    mean = image_mean(image)
-                    scale = np.divide(r_obj[m], mean, out=np.zeros(3), where=mean > 0)
-                    face = face_texture_means(texels[id(image)], uv, lstart, ltotal, sel)
-                    r_poly[sel] = np.clip(face * scale, 0.0, MAX_REFLECTANCE)
-        elif any(images):
-            self.notes.add(f"'{label}' has an image texture but no UV map: the image's mean colour is used")
-        polys, gpoly = _core_faces(corner_pos, cvert + self.n_verts, lstart, ltotal, normal, ok)
+        mats, r_obj, e_obj, rb_obj, eb_obj, r_poly = _surfaces(m, label, self.notes)
+        polys, gpoly = _core_faces(m.corner_pos, m.cvert + self.n_verts, m.lstart, m.ltotal, normal, ok)
         if mirrored:
             polys = [p[::-1] for p in polys]
-        mats_f = mats[gpoly]
         part.poly_reflectance, part.poly_emission = r_poly, e_obj[mats]
-        part.poly_face = np.full(len(lstart), -1, dtype=np.int64)
+        part.poly_face = np.full(len(m.lstart), -1, dtype=np.int64)
         first = np.unique(gpoly, return_index=True)[1]          # a bent polygon's first triangle
         part.poly_face[gpoly[first]] = len(self.faces) + first
-        if obj is not None and not matches:
+        if obj is not None and not m.matches:
             part.original = _original_corners(obj, r_obj, e_obj)
-        gpoly = gpoly + self.n_polys
-        self.verts.append(co)
         # the back side: the material seen from behind, where it differs (Backfacing mixes)
         rb_poly = np.where((rb_obj != r_obj).any(axis=1)[mats][:, None], rb_obj[mats], r_poly)
+        self._append(m.co, polys, gpoly, mats[gpoly], r_poly, rb_poly, e_obj, eb_obj)
+        self.one_sided_area += float(area[ok].sum())
+        self.n_verts += len(m.co)
+        self.n_polys += len(m.lstart)
+
+    def _append(self, co, polys, gpoly, mats_f, r_poly, rb_poly, e_obj, eb_obj):
+        """The core faces of one mesh (polys, from its polygons gpoly), front and, duplicated, back."""
+        gpoly = gpoly + self.n_polys
+        self.verts.append(co)
         for side in ((0, 1) if self.duplicate and self.two_sided else (0,)):
             self.faces.extend(p if side == 0 else p[::-1] for p in polys)
             self.rho.append((r_poly if side == 0 else rb_poly)[gpoly - self.n_polys])
@@ -246,9 +217,79 @@ class _Builder:
                 self.emit_back.append(eb_obj[mats_f])
             self.face_poly.append(gpoly)
             self.face_side.append(np.full(len(gpoly), side))
-        self.one_sided_area += float(area[ok].sum())
-        self.n_verts += len(co)
-        self.n_polys += len(lstart)
+
+
+@dataclass
+class _MeshData:
+    """What extraction reads from one evaluated mesh (world space; corner arrays (L,), polygons (P,))."""
+    co: np.ndarray
+    cvert: np.ndarray
+    cedge: np.ndarray
+    lstart: np.ndarray
+    ltotal: np.ndarray
+    mat_idx: np.ndarray
+    sharp: np.ndarray
+    cnormal: np.ndarray
+    ctarget: np.ndarray
+    matches: bool              # the evaluated mesh has the original's polygons and corners
+    mat_props: list            # (reflectance, emission) per material slot, front
+    back_props: list           # the same seen from behind
+    images: list               # Base Color image per slot, or None
+    uv: np.ndarray = None      # (L,2) active UV map, when an image needs it
+    texels: dict = None        # id(image) -> its texels
+
+    @property
+    def corner_pos(self):
+        return self.co[self.cvert]
+
+
+def _read_mesh(obj, ob_eval, matrix, notes):
+    """_MeshData of an evaluated object (its mesh is freed before returning)."""
+    mesh = ob_eval.to_mesh()
+    try:
+        co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
+        cnormal = corner_normals(matrix, mesh)
+        ctarget = _loop_triangle_centres(mesh, co)
+        matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
+                                       and len(mesh.loops) == len(obj.data.loops))
+        slots = [s.material for s in ob_eval.material_slots]
+        mat_props = [material_properties(m, notes) for m in slots] or [material_properties(None, notes)]
+        back_props = [material_properties(m, notes, back=True) for m in slots] or mat_props
+        images = [base_color_image(m) for m in slots]
+        uv = texels = None
+        if any(images) and mesh.uv_layers.active is not None:
+            uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
+            mesh.uv_layers.active.data.foreach_get("uv", uv)
+            uv = uv.reshape(-1, 2)
+            texels = {id(im): _image_texels(im) for im in images if im is not None}
+    finally:
+        ob_eval.to_mesh_clear()
+    return _MeshData(co, cvert, cedge, lstart, ltotal, mat_idx, sharp, cnormal, ctarget, matches, mat_props,
+                     back_props, images, uv, texels)
+
+
+def _surfaces(m, label, notes):
+    """Per polygon material index (P,), per material reflectance and emission, front (r_obj, e_obj)
+    and back (rb_obj, eb_obj), and the polygons' reflectance (P,3) with image textures' means."""
+    mats = np.clip(m.mat_idx, 0, len(m.mat_props) - 1)
+    r_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in m.mat_props])
+    e_obj = np.array([np.maximum(e, 0.0) for _, e in m.mat_props])
+    rb_obj = np.array([np.clip(r, 0.0, MAX_REFLECTANCE) for r, _ in m.back_props])
+    eb_obj = np.array([np.maximum(e, 0.0) for _, e in m.back_props])
+    if any((r >= 1).any() for r, _ in m.mat_props):
+        notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
+    r_poly = r_obj[mats]
+    if m.uv is not None:     # image textures on Base Color: their mean over each face's UV area
+        for k, image in enumerate(m.images):
+            sel = np.flatnonzero(mats == k) if image is not None else ()
+            if len(sel):
+                mean = image_mean(image)
+                scale = np.divide(r_obj[k], mean, out=np.zeros(3), where=mean > 0)
+                face = face_texture_means(m.texels[id(image)], m.uv, m.lstart, m.ltotal, sel)
+                r_poly[sel] = np.clip(face * scale, 0.0, MAX_REFLECTANCE)
+    elif any(m.images):
+        notes.add(f"'{label}' has an image texture but no UV map: the image's mean colour is used")
+    return mats, r_obj, e_obj, rb_obj, eb_obj, r_poly
 
 
 def _original_corners(obj, r_obj, e_obj):
