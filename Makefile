@@ -71,7 +71,7 @@ $(STAMP52): requirements-52.txt
 	touch $(STAMP52)
 
 test-core: $(STAMP)
-	$(PY) -m pytest -q tests/core
+	$(PY) -m pytest -q tests/core tests/support tests/test_architecture.py
 
 $(VENV)/.bench-installed: $(STAMP) requirements-bench.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt

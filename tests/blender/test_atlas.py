@@ -9,12 +9,12 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import corner_positions, diffuse_material, grid, select_only
 from radiosity_addon.blender.job import prepare
-from radiosity_addon.blender.lightmap import ATLAS_NAME, UV_NAME
+from radiosity_addon.blender.output.lightmap import ATLAS_NAME, UV_NAME
 from radiosity_addon.core import Cancelled
-from radiosity_addon.core.texels import rasterize
-from test_lightmap import BLACK, _box, _lamp, _pixels, _uv
+from radiosity_addon.core.outputs.texels import rasterize
+from tests.support.blender import (BLACK, box_object, corner_positions, diffuse_material, grid, image_pixels,
+                                   point_lamp, select_only, uv_coordinates)
 
 
 def _texels(obj, W, samples=1):
@@ -24,7 +24,7 @@ def _texels(obj, W, samples=1):
     tri = np.empty(3 * len(me.loop_triangles), dtype=np.int64)
     me.loop_triangles.foreach_get("loops", tri)
     L = len(me.loops)
-    return rasterize(_uv(obj, UV_NAME), corner_positions(obj), np.tile((0.0, 0.0, 1.0), (L, 1)), np.zeros(L, int),
+    return rasterize(uv_coordinates(obj, UV_NAME), corner_positions(obj), np.tile((0.0, 0.0, 1.0), (L, 1)), np.zeros(L, int),
                      tri.reshape(-1, 3), W, W, samples=samples)
 
 
@@ -44,10 +44,10 @@ def _bake_job():
     return job
 
 
-def _fit_uv(obj, u0, u1):
+def _fituv_coordinates(obj, u0, u1):
     """RadiosityLightmap = a copy of the active UV map fitted to u0 <= u <= u1, 0 <= v <= 1."""
     layer = obj.data.uv_layers.new(name=UV_NAME)
-    uv = _uv(obj, UV_NAME)
+    uv = uv_coordinates(obj, UV_NAME)
     lo, hi = uv.min(axis=0), uv.max(axis=0)
     uv = (uv - lo) / (hi - lo) * (u1 - u0, 1.0) + (u0, 0.0)
     layer.data.foreach_set("uv", uv.ravel())
@@ -62,9 +62,9 @@ def test_new_uv_maps_are_packed_into_one_atlas_against_closed_form(addon):
     keeps the UVs; Clear Preview gives back the active UV maps and nodes; the user's UVs unchanged."""
     rho, P, h, W = 0.6, 150.0, 1.0, 64
     floor = grid("Floor", 2.0, 0, material=diffuse_material("floor", (rho, rho, rho)))
-    box = _box("Box", (1.3, -0.2, 0.0), (1.7, 0.2, 0.4), BLACK)
-    lamp = _lamp((0.3, -0.2, h), P)
-    user = {o.name: _uv(o, "UVMap") for o in (floor, box)}
+    box = box_object("Box", (1.3, -0.2, 0.0), (1.7, 0.2, 0.4), BLACK)
+    lamp = point_lamp((0.3, -0.2, h), P)
+    user = {o.name: uv_coordinates(o, "UVMap") for o in (floor, box)}
     addon.output = "TEXTURE"
     addon.lightmap_atlas = True
     addon.lightmap_size = W
@@ -76,11 +76,11 @@ def test_new_uv_maps_are_packed_into_one_atlas_against_closed_form(addon):
     assert tuple(atlas.size) == (W, W) and atlas.is_float and atlas.packed_file is not None
     for o in (floor, box):
         assert [u.name for u in o.data.uv_layers] == ["UVMap", UV_NAME]
-        np.testing.assert_array_equal(_uv(o, "UVMap"), user[o.name])
+        np.testing.assert_array_equal(uv_coordinates(o, "UVMap"), user[o.name])
     cov_floor, cov_box = _coverage(floor, W), _coverage(box, W)
     assert cov_floor.sum() > 1000 and cov_box.sum() > 50
     assert not (cov_floor & cov_box).any()
-    px = _pixels(ATLAS_NAME).reshape(W * W, 4)
+    px = image_pixels(ATLAS_NAME).reshape(W * W, 4)
     assert np.isfinite(px).all()
     tx = _texels(floor, W, samples=2)
     inner = tx.inside.all(axis=1) & (tx.coverage > 1 - 1e-9)
@@ -95,14 +95,14 @@ def test_new_uv_maps_are_packed_into_one_atlas_against_closed_form(addon):
         node = o.data.materials[0].node_tree.nodes.active
         assert node.type == "TEX_IMAGE" and node.image == atlas
         assert o.data.uv_layers.active.name == UV_NAME
-    lm = {o.name: _uv(o, UV_NAME) for o in (floor, box)}
+    lm = {o.name: uv_coordinates(o, UV_NAME) for o in (floor, box)}
     pointer = atlas.as_pointer()
     assert bpy.ops.radiosity.bake() == {"FINISHED"}               # re-bake: the same image, the same UVs
     assert [im.name for im in bpy.data.images] == [ATLAS_NAME]
     assert bpy.data.images[ATLAS_NAME].as_pointer() == pointer
     for o in (floor, box):
-        np.testing.assert_array_equal(_uv(o, UV_NAME), lm[o.name])
-    np.testing.assert_allclose(_pixels(ATLAS_NAME).reshape(W * W, 4), px, rtol=1e-6, atol=1e-12)
+        np.testing.assert_array_equal(uv_coordinates(o, UV_NAME), lm[o.name])
+    np.testing.assert_allclose(image_pixels(ATLAS_NAME).reshape(W * W, 4), px, rtol=1e-6, atol=1e-12)
     assert bpy.ops.radiosity.clear_preview() == {"FINISHED"}
     for o in (floor, box):
         tree = o.data.materials[0].node_tree
@@ -117,10 +117,10 @@ def test_atlas_texels_equal_per_object_bakes_on_the_same_uvs(addon):
     bakes of the same UVs hold (1e-4): nothing of the box's light in the plane's texels, no warning."""
     W = 32
     floor = grid("Floor", 2.0, 1, material=diffuse_material("floor", (0.6, 0.6, 0.6)))
-    box = _box("Box", (0.6, -0.05, -0.2), (1.0, 0.55, 0.5), (0.8, 0.3, 0.2))
-    _lamp((0.0, -0.4, 1.5), 200.0)
-    _fit_uv(floor, 0.0, 0.5)
-    _fit_uv(box, 0.5, 1.0)
+    box = box_object("Box", (0.6, -0.05, -0.2), (1.0, 0.55, 0.5), (0.8, 0.3, 0.2))
+    point_lamp((0.0, -0.4, 1.5), 200.0)
+    _fituv_coordinates(floor, 0.0, 0.5)
+    _fituv_coordinates(box, 0.5, 1.0)
     addon.output = "TEXTURE"
     addon.lightmap_size = W
     addon.patch_size = 0.25
@@ -128,11 +128,11 @@ def test_atlas_texels_equal_per_object_bakes_on_the_same_uvs(addon):
     addon.show_in_viewport = False
     select_only(floor, box)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    own = {o.name: _pixels(f"{o.name} Radiosity").reshape(W * W, 4) for o in (floor, box)}
+    own = {o.name: image_pixels(f"{o.name} Radiosity").reshape(W * W, 4) for o in (floor, box)}
     addon.lightmap_atlas = True
     job = _bake_job()
     assert job.warnings == []
-    px = _pixels(ATLAS_NAME).reshape(W * W, 4)
+    px = image_pixels(ATLAS_NAME).reshape(W * W, 4)
     cov = {o.name: _coverage(o, W) for o in (floor, box)}
     assert not (cov["Floor"] & cov["Box"]).any() and cov["Floor"].sum() > 300 and cov["Box"].sum() > 100
     # the plane's texels in column 15 (0.875 < x < 1) under the box (0 < y < 0.5: rows 16 to 23) lie
@@ -174,7 +174,7 @@ def test_overlapping_user_uv_maps_and_linked_duplicates_are_reported(addon):
     assert len(clash) == 1 and "'Dark'" in clash[0] and "'Light'" in clash[0] and "256 texel(s)" in clash[0]
     assert any(w.startswith("'Twin' shares its mesh with 'Dark'") for w in job.warnings)
     rho = {"Dark": 0.2, "Light": 0.8}[first]
-    np.testing.assert_allclose(_pixels(ATLAS_NAME)[..., :3], rho * S / math.pi, rtol=1e-5)
+    np.testing.assert_allclose(image_pixels(ATLAS_NAME)[..., :3], rho * S / math.pi, rtol=1e-5)
 
 
 def test_density_sizes_the_atlas_from_the_total_area(addon):
@@ -222,7 +222,7 @@ def test_atlas_exr_undo_and_cancel(addon, tmp_path):
         path = tmp_path / "Radiosity_Atlas.exr"
         assert path.exists()
         loaded = bpy.data.images.load(str(path), check_existing=False)
-        np.testing.assert_array_equal(_pixels(loaded.name), _pixels(ATLAS_NAME))
+        np.testing.assert_array_equal(image_pixels(loaded.name), image_pixels(ATLAS_NAME))
         bpy.data.images.remove(loaded)
         assert bpy.data.images[ATLAS_NAME].packed_file is not None
         assert bpy.ops.ed.undo() == {"FINISHED"}

@@ -8,7 +8,8 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import ROOT, attribute, diffuse_material, grid
+from tests.support.blender import ROOT, attribute, diffuse_material, grid
+
 
 SCRIPT = os.path.join(ROOT, "scripts", "bake_radiosity.py")
 

@@ -3,7 +3,9 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, cycles_bake, diffuse_material, emission_material, face_mean, grid, select_only
+from tests.support.blender import (attribute, cycles_bake, diffuse_material, emission_material, face_mean, grid,
+                                   select_only)
+
 
 RHO = (0.5, 0.6, 0.7)
 

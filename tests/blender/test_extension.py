@@ -10,7 +10,8 @@ import zipfile
 
 import pytest
 
-from conftest import ROOT
+from tests.support.blender import ROOT
+
 
 SCRIPT = r'''
 import glob, math, os, sys
@@ -30,7 +31,7 @@ sys.path.insert(0, site)
 import embreex
 assert embreex.__file__.startswith(site), embreex.__file__
 import importlib
-assert importlib.import_module(module + ".core.rays").embree_available()
+assert importlib.import_module(module + ".core.rays.backends").embree_available()
 bpy.ops.mesh.primitive_plane_add(size=1.0)
 plane = bpy.context.object
 bpy.ops.object.light_add(type="SUN")

@@ -8,58 +8,15 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, diffuse_material, grid, select_only
 from radiosity_addon.blender.job import Worker, prepare
-from radiosity_addon.blender.lightmap import MAX_SIZE, UV_NAME, TEXTURE_SHADING
+from radiosity_addon.blender.output.lightmap import MAX_SIZE, TEXTURE_SHADING, UV_NAME
 from radiosity_addon.core import Cancelled
-from radiosity_addon.core.texels import rasterize
-
-BLACK = (0.0, 0.0, 0.0)
-
-
-def _pixels(name):
-    """(H,W,4) float pixels of an image, row 0 at v = 0."""
-    im = bpy.data.images[name]
-    px = np.empty(im.size[0] * im.size[1] * 4, dtype=np.float32)
-    im.pixels.foreach_get(px)
-    return px.reshape(im.size[1], im.size[0], 4).astype(np.float64)
-
-
-def _uv(obj, name):
-    layer = obj.data.uv_layers[name]
-    uv = np.empty(2 * len(layer.data))
-    layer.data.foreach_get("uv", uv)
-    return uv.reshape(-1, 2)
-
-
-def _lamp(location, power):
-    bpy.ops.object.light_add(type="POINT", location=location)
-    lamp = bpy.context.object
-    lamp.data.energy = power
-    lamp.data.shadow_soft_size = 0.0
-    return lamp
-
-
-def _box(name, lo, hi, colour=BLACK):
-    """An axis-aligned closed box from corner lo to corner hi."""
-    lo, hi = np.array(lo, float), np.array(hi, float)
-    bpy.ops.mesh.primitive_cube_add(size=1.0, location=tuple((lo + hi) / 2), scale=tuple(hi - lo))
-    obj = bpy.context.object
-    obj.name = name
-    obj.data.materials.append(diffuse_material(name, colour))
-    return obj
-
-
-def _floor_with_own_uv(size=2.0, rho=0.5):
-    """One quad, size x size centred at the origin, whose RadiosityLightmap UV is the grid's UVMap:
-    u = x / size + 1/2, v = y / size + 1/2 (texel (i, j) centre at x = size ((i + 0.5) / W - 1/2))."""
-    floor = grid("Floor", size, 0, material=diffuse_material("floor", (rho, rho, rho)))
-    floor.data.uv_layers.new(name=UV_NAME)          # a copy of the active UVMap
-    return floor
-
+from radiosity_addon.core.outputs.texels import rasterize
+from tests.support.blender import (attribute, box_object, diffuse_material, floor_with_own_uv, grid, image_pixels,
+                                   point_lamp, select_only, uv_coordinates)
 
 def _sub_sample_xy(W, size, samples=2):
-    """(W,W,S,2) world x, y of the sub-samples of every texel of _floor_with_own_uv (row j, column i)."""
+    """(W,W,S,2) world x, y of the sub-samples of every texel of floor_with_own_uv (row j, column i)."""
     off = (np.arange(samples) + 0.5) / samples
     a, b = np.meshgrid(off, off, indexing="ij")
     u = (np.arange(W)[None, :, None] + a.ravel()[None, None, :]) / W
@@ -73,18 +30,18 @@ def test_point_lamp_texels_against_closed_form(addon):
     rho P cos / (4 pi d^2) / pi, within 1% away from the plane's border; the user's own
     RadiosityLightmap layer is used as it is."""
     rho, P, h, W = 0.6, 150.0, 1.0, 32
-    floor = _floor_with_own_uv(rho=rho)
-    own = _uv(floor, UV_NAME)
-    lamp = _lamp((0.3, -0.2, h), P)
+    floor = floor_with_own_uv(rho=rho)
+    own = uv_coordinates(floor, UV_NAME)
+    lamp = point_lamp((0.3, -0.2, h), P)
     addon.output = "TEXTURE"
     addon.lightmap_size = W
     addon.patch_size = 0.5
     select_only(floor)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    np.testing.assert_array_equal(_uv(floor, UV_NAME), own)
+    np.testing.assert_array_equal(uv_coordinates(floor, UV_NAME), own)
     img = bpy.data.images["Floor Radiosity"]
     assert tuple(img.size) == (W, W) and img.is_float
-    px = _pixels("Floor Radiosity")
+    px = image_pixels("Floor Radiosity")
     assert np.isfinite(px).all()
     xy = _sub_sample_xy(W, 2.0)
     d = np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], -1) - np.array(lamp.location)
@@ -102,16 +59,16 @@ def test_shadow_of_a_blocker_and_no_leak_under_a_wall(addon):
     its shadow are dark, lit ones read the closed form (2%). A black wall (a closed box) stands on
     the plane: every texel on the far side, also those it cuts, stays dark (no light under it)."""
     rho, P, W, size = 0.5, 200.0, 40, 2.0
-    floor = _floor_with_own_uv(size, rho)
-    lamp = _lamp((-0.4, 0.0, 1.5), P)
-    _box("Blocker", (-0.65, -0.25, 0.5), (-0.15, 0.25, 0.52))
-    _box("Wall", (0.3, -1.2, 0.0), (0.4, 1.2, 0.8))
+    floor = floor_with_own_uv(size, rho)
+    lamp = point_lamp((-0.4, 0.0, 1.5), P)
+    box_object("Blocker", (-0.65, -0.25, 0.5), (-0.15, 0.25, 0.52))
+    box_object("Wall", (0.3, -1.2, 0.0), (0.4, 1.2, 0.8))
     addon.output = "TEXTURE"
     addon.lightmap_size = W
     addon.patch_size = 0.25
     select_only(floor)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    px = _pixels("Floor Radiosity")[..., 0]
+    px = image_pixels("Floor Radiosity")[..., 0]
     xy = _sub_sample_xy(W, size)
     L = np.array(lamp.location)
     # shadow of the blocker's top (z = 0.52) on the floor: the lamp's rays through the square
@@ -146,7 +103,7 @@ def _pixel_coverage(obj, W):
     tri = np.empty(3 * len(me.loop_triangles), dtype=np.int64)
     me.loop_triangles.foreach_get("loops", tri)
     L = len(me.loops)
-    tx = rasterize(_uv(obj, UV_NAME), np.zeros((L, 3)), np.tile((0.0, 0.0, 1.0), (L, 1)), np.zeros(L, int),
+    tx = rasterize(uv_coordinates(obj, UV_NAME), np.zeros((L, 3)), np.tile((0.0, 0.0, 1.0), (L, 1)), np.zeros(L, int),
                    tri.reshape(-1, 3), W, W, samples=1)
     cov = np.zeros(W * W, bool)
     cov[tx.texel] = True
@@ -166,7 +123,7 @@ def test_new_uv_layer_leaves_the_users_uv_alone_and_dilates(addon):
     me.uv_layers["UVMap"].active_render = False
     mine.active_render = True
     me.uv_layers.active = me.uv_layers["UVMap"]
-    before = {n: _uv(plane, n) for n in ("UVMap", "Mine")}
+    before = {n: uv_coordinates(plane, n) for n in ("UVMap", "Mine")}
     bpy.ops.object.light_add(type="SUN", rotation=(0.4, 0.2, 0))
     W, margin = 64, 2
     addon.output = "TEXTURE"
@@ -177,10 +134,10 @@ def test_new_uv_layer_leaves_the_users_uv_alone_and_dilates(addon):
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     assert [u.name for u in me.uv_layers] == ["UVMap", "Mine", UV_NAME]
     for n, uv in before.items():
-        np.testing.assert_array_equal(_uv(plane, n), uv)
+        np.testing.assert_array_equal(uv_coordinates(plane, n), uv)
     assert me.uv_layers.active.name == "UVMap"
     assert [u.name for u in me.uv_layers if u.active_render] == ["Mine"]
-    lm = _uv(plane, UV_NAME)
+    lm = uv_coordinates(plane, UV_NAME)
     assert (lm >= 0).all() and (lm <= 1).all() and np.ptp(lm, axis=0).min() > 0.5
     cov, overlaps = _pixel_coverage(plane, W)
     assert overlaps == 0
@@ -192,7 +149,7 @@ def test_new_uv_layer_leaves_the_users_uv_alone_and_dilates(addon):
         for dj in (0, 1, 2):
             for di in (0, 1, 2):
                 near |= p[dj:dj + W, di:di + W]
-    px = _pixels("Plane Radiosity")
+    px = image_pixels("Plane Radiosity")
     assert np.isfinite(px).all()
     ring = near & ~cov
     assert ring.sum() > 100
@@ -204,8 +161,8 @@ def test_exr_round_trip_is_linear_and_restores_render_settings(addon, tmp_path):
     """Save as OpenEXR (32 and 16 bit): the file reloads with the baked values (exact for float,
     half precision for half), in a linear colour space; the scene's render image settings are given
     back; packing keeps the values in the .blend."""
-    floor = _floor_with_own_uv()
-    _lamp((0.0, 0.0, 1.0), 100.0)
+    floor = floor_with_own_uv()
+    point_lamp((0.0, 0.0, 1.0), 100.0)
     settings = bpy.context.scene.render.image_settings
     settings.file_format, settings.color_depth, settings.color_mode = "PNG", "16", "RGB"
     addon.output = "TEXTURE"
@@ -222,12 +179,12 @@ def test_exr_round_trip_is_linear_and_restores_render_settings(addon, tmp_path):
         path = tmp_path / "Floor_Radiosity.exr"              # (the image name, spaces as '_')
         assert path.exists()
         if baked is None:                # the float bake; the re-bake gives the same values
-            baked = _pixels("Floor Radiosity")
+            baked = image_pixels("Floor Radiosity")
             assert baked[..., 0].min() > 0.1
         loaded = bpy.data.images.load(str(path), check_existing=False)
         assert loaded.is_float and loaded.file_format == "OPEN_EXR"
         assert "linear" in loaded.colorspace_settings.name.lower()
-        np.testing.assert_allclose(_pixels(loaded.name), baked, rtol=rtol, atol=0)
+        np.testing.assert_allclose(image_pixels(loaded.name), baked, rtol=rtol, atol=0)
         bpy.data.images.remove(loaded)
     # the image refers to the file now, and is packed
     img = bpy.data.images["Floor Radiosity"]
@@ -236,12 +193,12 @@ def test_exr_round_trip_is_linear_and_restores_render_settings(addon, tmp_path):
     bpy.ops.wm.save_as_mainfile(filepath=blend)
     os.remove(path)
     bpy.ops.wm.open_mainfile(filepath=blend)
-    np.testing.assert_allclose(_pixels("Floor Radiosity"), baked, rtol=2e-3)
+    np.testing.assert_allclose(image_pixels("Floor Radiosity"), baked, rtol=2e-3)
 
 
 def test_both_writes_attribute_and_image(addon):
-    floor = _floor_with_own_uv()
-    _lamp((0.0, 0.0, 1.0), 100.0)
+    floor = floor_with_own_uv()
+    point_lamp((0.0, 0.0, 1.0), 100.0)
     addon.output = "BOTH"
     addon.lightmap_size = 16
     addon.patch_size = 0.5
@@ -249,7 +206,7 @@ def test_both_writes_attribute_and_image(addon):
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     assert "Floor Radiosity" in bpy.data.images
     corners = attribute(floor)[:, 0]
-    px = _pixels("Floor Radiosity")[..., 0]
+    px = image_pixels("Floor Radiosity")[..., 0]
     # the corners of the 2 m quad are 1.41 m from the lamp, the centre 1 m: the image spans both
     assert corners.min() > 0 and px.max() > 2 * corners.max()
 
@@ -389,8 +346,8 @@ def test_texels_show_the_side_the_attribute_shows(addon, form_factors):
     addon.patch_size = 0.5
     select_only(plane)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    np.testing.assert_allclose(_pixels("Plane Radiosity")[..., :3], 0.0, atol=1e-9)
+    np.testing.assert_allclose(image_pixels("Plane Radiosity")[..., :3], 0.0, atol=1e-9)
     plane.radiosity_side = "BACK"
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    np.testing.assert_allclose(_pixels("Plane Radiosity")[..., :3], rho * S / math.pi, rtol=1e-5)
+    np.testing.assert_allclose(image_pixels("Plane Radiosity")[..., :3], rho * S / math.pi, rtol=1e-5)
     np.testing.assert_allclose(attribute(plane)[:, :3], rho * S / math.pi, rtol=1e-5)

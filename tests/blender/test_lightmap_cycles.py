@@ -5,8 +5,8 @@ differ by design (the lightmap shows their visible part, Cycles averages in the 
 import bpy
 import numpy as np
 
-from conftest import select_only
-from test_lightmap import UV_NAME, _box, _floor_with_own_uv, _lamp, _pixels
+from radiosity_addon.blender.output.lightmap import UV_NAME
+from tests.support.blender import box_object, floor_with_own_uv, image_pixels, point_lamp, select_only
 
 W, BLOCK = 32, 4
 
@@ -30,21 +30,21 @@ def _cycles_texture_bake(obj, name, samples):
     scene.render.bake.margin = 0
     select_only(obj)
     assert bpy.ops.object.bake(type="COMBINED", target="IMAGE_TEXTURES") == {"FINISHED"}
-    return _pixels(name)[..., :3]
+    return image_pixels(name)[..., :3]
 
 
 def test_texels_against_a_cycles_texture_bake(addon):
-    floor = _floor_with_own_uv(2.0, 0.5)
+    floor = floor_with_own_uv(2.0, 0.5)
     lo, hi = (0.15, 0.05, 0.0), (0.65, 0.55, 0.5)
-    _box("Red", lo, hi, (0.8, 0.1, 0.1))
-    _lamp((-0.3, -0.2, 1.2), 150.0)
+    box_object("Red", lo, hi, (0.8, 0.1, 0.1))
+    point_lamp((-0.3, -0.2, 1.2), 150.0)
     addon.output = "TEXTURE"
     addon.lightmap_size = W
     addon.show_in_viewport = False
     addon.quality = "PREVIEW"
     select_only(floor)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    ours = _pixels("Floor Radiosity")[..., :3]
+    ours = image_pixels("Floor Radiosity")[..., :3]
     cycles = _cycles_texture_bake(floor, "Cycles", samples=256)
     # blocks of 4 x 4 texels that the box's footprint (grown by one texel) does not touch
     x = (np.arange(W) + 0.5) / W * 2 - 1

@@ -1,13 +1,15 @@
 """Operator behaviour: reports for bad scenes, cancel, re-bake, save/reload, modifiers, materials."""
 import math
+import threading
 
 import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, corner_positions, diffuse_material, grid, new_material, select_only
 from radiosity_addon.blender.job import BakeError, Worker, prepare
+from radiosity_addon.blender.output.preview import ProgressPreview
 from radiosity_addon.core import Cancelled
+from tests.support.blender import attribute, corner_positions, diffuse_material, grid, new_material, select_only
 
 
 def _sun(strength=2.0):
@@ -111,15 +113,29 @@ def test_worker_thread_cancel_and_finish(addon):
 def test_progressive_preview_with_the_shooting_solver(addon):
     """Interactive southwell bakes show partial radiosity in a temporary attribute while the worker
     runs (as the modal operator's timer does); it grows towards the result and is removed at the end,
-    with the previously active attribute restored."""
-    from radiosity_addon.blender.write import ProgressPreview
+    with the previously active attribute restored. A wall beside the plane, lit only by the plane,
+    sends light back, so the frames differ; the worker waits until each one is drawn (on its own the
+    job keeps at most four a second, and this small bake can end before a second one), so the growth
+    is checked over many frames, and every partial solution's power against the result's."""
     plane = _lit_plane()
+    grid("Wall", 1.0, 2, location=(0.5, 0.0, 0.5), rotation=(0.0, -math.pi / 2, 0.0),
+         material=diffuse_material("white", (0.8, 0.8, 0.8)))                    # faces -x, the plane
+    select_only(plane)
     plane.data.color_attributes.new("Mine", "FLOAT_COLOR", "CORNER")
     plane.data.color_attributes.active_color_name = "Mine"
     addon.solver = "southwell"
     addon.tolerance = 1e-7
     job = prepare(bpy.context)
     preview = ProgressPreview(bpy.context, job)
+    drawn, keep, partials = threading.Event(), job._capture, []
+
+    def capture(radiosity, patches):         # worker thread: every partial solution, each once drawn
+        job._partial_time = -math.inf
+        keep(radiosity, patches)
+        partials.append(job.partial[0])
+        drawn.wait(30)
+        drawn.clear()
+    job._capture = capture
     worker = Worker(job).start()
     frames = []
     while True:
@@ -127,16 +143,23 @@ def test_progressive_preview_with_the_shooting_solver(addon):
         if preview.update(bpy.context):
             frames.append(attribute(plane, "Radiosity_progress")[:, :3].sum())
             assert plane.data.color_attributes.active_color_name == "Radiosity_progress"
+            drawn.set()
         if not alive:
             break
         worker.join(0.02)
-    assert worker.error is None and len(frames) >= 1
+    assert worker.error is None and len(frames) >= 3 and len(frames) == len(partials)
+    assert frames[-1] > frames[0] * 1.01                              # the wall's light comes back
     assert all(b >= a for a, b in zip(frames, frames[1:]))          # shooting only adds light
     preview.discard()
     assert "Radiosity_progress" not in plane.data.color_attributes
     assert plane.data.color_attributes.active_color_name == "Mine"
     job.finish(bpy.context)
-    assert frames[-1] <= attribute(plane)[:, :3].sum() * (1 + 1e-6)
+    # towards the result, from below (in the solve's patches: the attribute's corners are gathered)
+    area = job.result.patch_area
+    power = [float(B.sum(axis=1) @ area) for B in partials]
+    final = float(job.result.radiosity.sum(axis=1) @ area)
+    assert all(p <= final * (1 + 1e-6) for p in power) and power[-1] == pytest.approx(final, rel=1e-6)
+    assert power[0] < 0.99 * final
 
 
 def test_rebake_is_idempotent_and_non_destructive(addon):

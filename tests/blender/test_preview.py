@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import radiosity_addon
-from conftest import attribute, cycles_bake, diffuse_material, grid, new_material, select_only
-from radiosity_addon.blender.write import PREVIEW_MATERIAL, SHADING
+from radiosity_addon.blender.output.preview import PREVIEW_MATERIAL, SHADING
+from tests.support.blender import attribute, cycles_bake, diffuse_material, grid, new_material, select_only
 
 COL = (0.2, 0.4, 0.6)            # the plane's own colour attribute, which its material renders
 USER_SHADING = ("MATERIAL", "OBJECT", "MATCAP")    # a viewport state the user chose (not Blender's default)

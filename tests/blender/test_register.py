@@ -54,7 +54,7 @@ class _Layout:
 
 
 def test_panels_draw(addon):
-    from radiosity_addon.blender import panels
+    from radiosity_addon.blender.ui import panels
 
     for cls in (panels.RADIOSITY_PT_bake, panels.RADIOSITY_PT_stats):
         fake = type("P", (), {"layout": _Layout()})()
@@ -77,7 +77,7 @@ def test_importing_the_core_needs_no_bpy():
     import subprocess
     import sys
 
-    from conftest import ROOT
+    from tests.support.blender import ROOT
     code = "import sys; import radiosity_addon.core; print('bpy' in sys.modules)"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "False", r.stdout + r.stderr

@@ -8,7 +8,8 @@ import sys
 import bpy
 import numpy as np
 
-from conftest import attribute, select_only
+from tests.support.blender import attribute, select_only
+
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
@@ -17,7 +18,7 @@ import scenes  # noqa: E402
 
 def test_inside_of_a_closed_sphere_shows_its_patches_and_reads_the_furnace_value(monkeypatch):
     import radiosity_addon
-    from radiosity_addon.blender import write
+    from radiosity_addon.core.outputs import sides
     scenes._start()
     glow = scenes.glowing_diffuse_material("glow", 0.5, 0.1)
     sphere = scenes._primitive(bpy.ops.mesh.primitive_uv_sphere_add, "sphere", glow, smooth=True,
@@ -27,12 +28,12 @@ def test_inside_of_a_closed_sphere_shows_its_patches_and_reads_the_furnace_value
     scenes.lamp("lamp", "POINT", (0.5, 0.3, 3.0), 200.0)
     scenes.set_world()
     gathered = []
-    real = write.corner_radiosity
+    real = sides.corner_radiosity
 
     def counting(result, mesh, flip=False, **kw):
         gathered.append(flip)
         return real(result, mesh, flip=flip, **kw)
-    monkeypatch.setattr(write, "corner_radiosity", counting)
+    monkeypatch.setattr(sides, "corner_radiosity", counting)
 
     radiosity_addon.register()
     try:

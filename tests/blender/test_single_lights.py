@@ -13,7 +13,8 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import attribute, select_only
+from tests.support.blender import attribute, select_only
+
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "bench"))

@@ -1,13 +1,13 @@
-"""The operator's attribute against closed forms (references.md): B/pi = rho * E / pi."""
+"""The operator's attribute against closed forms (docs/references.md): B/pi = rho * E / pi."""
 import math
 
 import bpy
 import numpy as np
 import pytest
 
-from conftest import (attribute, corner_positions, diffuse_material, emission_material, face_mean, grid,
-                      new_material, select_only)
 from radiosity_addon.blender.compat import ensure_node_tree
+from tests.support.blender import (attribute, corner_positions, diffuse_material, emission_material, face_mean, grid,
+                                   new_material, select_only)
 
 
 def _sun(strength, rotation):

@@ -1,5 +1,6 @@
-"""Truth and scenes for the stability tests: closed forms (Howell's catalog), the differential-area
-to rectangle form factor by corner superposition, and small scene builders.
+"""Scenes and measurements of the stability tests: a receiver facing an emitter, a wall on a floor,
+the form factor measured through bake(), a quiet bake, the spectral radius. The truth they are
+checked against (closed forms from Howell's catalog) is in tests/support/closed_forms.py.
 
 Every builder returns a core Scene; faces are one-sided (front = counter-clockwise side).
 """
@@ -7,14 +8,11 @@ import warnings
 
 import numpy as np
 
-from radiosity_addon.core import Scene, bake
-from radiosity_addon.core.closed_forms import (parallel_rectangles, perpendicular_rectangles,  # noqa: F401
-                                               point_to_parallel_rectangle)
-
-
-def square(z, size, up, x0=0.0, y0=0.0):
-    p = [(x0, y0, z), (x0 + size, y0, z), (x0 + size, y0 + size, z), (x0, y0 + size, z)]
-    return p if up else p[::-1]
+from radiosity_addon.core import PointLight, Scene, bake
+# bench/stability_numbers.py takes the square and the closed forms from here, with the builders below
+from tests.support.builders import square  # noqa: F401
+from tests.support.closed_forms import (parallel_rectangles, perpendicular_rectangles,  # noqa: F401
+                                        point_to_parallel_rectangle)
 
 
 def receiver_emitter(receiver, emitter):
@@ -41,7 +39,6 @@ def wall_on_floor(light_kind="emitter", thickness=0.0):
     x = 1, facing the lit side x < 1. The light is on that side only: an emitting quad facing down
     at z = 0.9 (exitance 10) or a point light at (0.5, 0.5, 0.5). thickness > 0 adds the wall's far
     face and top (a closed slab). The floor beyond the wall (x > 1) can receive no light at all."""
-    from radiosity_addon.core import PointLight
     V = [(0, 0, 0), (2, 0, 0), (2, 1, 0), (0, 1, 0)]
     faces, rho, em = [[0, 1, 2, 3]], [0.5], [[0, 0, 0]]
 

@@ -6,7 +6,10 @@ steps of a pixel's delta form factor. The exact methods do not alias."""
 import numpy as np
 import pytest
 
-from .cases import form_factor, parallel_rectangles, point_to_parallel_rectangle, receiver_emitter, square
+from tests.support.builders import square
+from tests.support.closed_forms import parallel_rectangles, point_to_parallel_rectangle
+
+from .cases import form_factor, receiver_emitter
 
 SIDE = 0.02
 

@@ -5,9 +5,11 @@ below a 1 mm gap, so a gap still blocks, and above float32 spacing, so no self-h
 import numpy as np
 import pytest
 
-from radiosity_addon.core import RadiosityWarning, Scene
+from radiosity_addon.core import RadiosityWarning, Scene, bake
+from tests.support.builders import square
+from tests.support.closed_forms import parallel_rectangles
 
-from .cases import form_factor, parallel_rectangles, quiet_bake, receiver_emitter, square, wall_on_floor
+from .cases import form_factor, quiet_bake, receiver_emitter, wall_on_floor
 
 RAY_METHODS = ("raycast", "hemicube", "montecarlo")
 
@@ -104,5 +106,4 @@ def test_analytic_warns_when_an_open_scene_has_occlusion():
 
 
 def quiet_bake_warn(scene):
-    from radiosity_addon.core import bake
     return bake(scene, patch_size=0.25, form_factors="analytic", solver="direct")

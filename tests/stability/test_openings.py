@@ -1,6 +1,6 @@
 """Small openings and the closure tolerance (docs/stability.md, case 7).
 
-A patch whose probe rays (hemicube weight) are lost at most transport.CLOSED_LOSS (0.5%) counts as
+A patch whose probe rays (hemicube weight) are lost at most rays.hemisphere.CLOSED_LOSS (0.5%) counts as
 closed and its row is normalised to 1, so edge-grazing rays cannot darken a watertight enclosure.
 Truth: a hole in a closed box is physically the same as a black patch (rho 0, E 0) filling it; the
 second scene is watertight. A row-sum error delta changes B by about rho / (1 - rho) * delta."""
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from radiosity_addon.core import Scene
-from radiosity_addon.core.scenes import closed_box
+from tests.support.scenes import closed_box
 
 from .cases import quiet_bake
 

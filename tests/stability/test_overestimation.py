@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from radiosity_addon.core import RadiosityWarning, Scene, SolverDiverged
-from radiosity_addon.core.scenes import closed_box
 from radiosity_addon.core.solvers import SOLVERS
+from tests.support.scenes import closed_box
 
 from .cases import quiet_bake, spectral_radius
 

@@ -5,9 +5,11 @@ B = E / (1 - rho) on every patch, and closed forms for an open tiny/big pair."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core.scenes import closed_box
+from tests.support.builders import square
+from tests.support.closed_forms import point_to_parallel_rectangle
+from tests.support.scenes import closed_box
 
-from .cases import form_factor, point_to_parallel_rectangle, quiet_bake, receiver_emitter, square
+from .cases import form_factor, quiet_bake, receiver_emitter
 
 
 @pytest.mark.parametrize("tiny", [2e-3, 2e-4])

@@ -7,9 +7,9 @@ import warnings
 import numpy as np
 import pytest
 
-from radiosity_addon.core import InvalidScene, RadiosityWarning, Scene
-from radiosity_addon.core.scenes import closed_box
+from radiosity_addon.core import InvalidScene, RadiosityWarning, Scene, bake
 from radiosity_addon.core.solvers import SOLVERS
+from tests.support.scenes import closed_box
 
 from .cases import quiet_bake
 
@@ -50,7 +50,6 @@ def test_reflectance_0999_jacobi_warns_instead_of_pretending():
     box, _ = closed_box(reflectance=0.999, emission=1.0, occluders=OCCLUDER)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        from radiosity_addon.core import bake
         result = bake(box, patch_size=0.2, form_factors="raycast", solver="jacobi")
     assert not result.stats["converged"]
     assert any(issubclass(w.category, RadiosityWarning) and "converge" in str(w.message) for w in caught)

@@ -6,9 +6,10 @@ its receiver quadrature near contact; the truth is Howell's closed form."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core.scenes import closed_box
+from tests.support.closed_forms import perpendicular_rectangles
+from tests.support.scenes import closed_box
 
-from .cases import form_factor, perpendicular_rectangles, quiet_bake, receiver_emitter
+from .cases import form_factor, quiet_bake, receiver_emitter
 
 EXACT = perpendicular_rectangles(1.0, 1.0, 1.0)          # 0.200044
 
@@ -18,10 +19,6 @@ def perpendicular(w=1.0, h=1.0, l=1.0):
     the edge y = z = 0 of length l."""
     return receiver_emitter([(0, 0, 0), (l, 0, 0), (l, w, 0), (0, w, 0)],
                             [(0, 0, 0), (0, 0, h), (l, 0, h), (l, 0, 0)])
-
-
-def test_closed_form_value():
-    assert EXACT == pytest.approx(0.200044, abs=1e-6)
 
 
 @pytest.mark.parametrize("method", ["analytic", "raycast"])

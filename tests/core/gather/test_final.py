@@ -1,13 +1,12 @@
-"""The final gather at points (Result.irradiance_at / radiosity_at) against truth: closed-form
-form factors, point and sphere lamps with exact shadows, the sun's disc, the sky, and the furnace
-identity at every point of closed scenes with contacts, crevices and intersecting objects."""
+"""The final gather at points (Result.irradiance_at / radiosity_at, core.gather) against truth:
+closed-form form factors, point and sphere lamps with exact shadows, the sun's disc, the sky, and the
+furnace identity at every point of closed scenes with contacts, crevices and intersecting objects."""
 import numpy as np
 import pytest
 
 from radiosity_addon.core import InvalidScene, PointLight, Sky, SunLight, bake
-from radiosity_addon.core.closed_forms import point_to_parallel_rectangle
-
-from .builders import SceneBuilder, points_on_face, random_face_points
+from tests.support.builders import SceneBuilder, furnace_scene, points_on_face, random_face_points
+from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits_box
 
 
 def _floor_points(n, rng, lo=0.0, hi=4.0):
@@ -62,16 +61,6 @@ def _box_on_floor(light):
     return b.scene([light]), box
 
 
-def _segment_hits_box(p, q, lo, hi):
-    """(N,) True where the segment p -> q (N,3) passes through the box (slab test)."""
-    d = q - p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0, t1 = (lo - p) / d, (hi - p) / d
-    tmin = np.nanmax(np.where(np.isfinite(t0), np.minimum(t0, t1), -np.inf), axis=1)
-    tmax = np.nanmin(np.where(np.isfinite(t0), np.maximum(t0, t1), np.inf), axis=1)
-    return (tmax > tmin) & (tmax > 1e-9) & (tmin < 1 - 1e-9)
-
-
 def test_point_lamp_with_exact_shadow_and_contact():
     """P / (4 pi) cos / d^2 on the floor where the lamp is seen, exactly 0 in the box's shadow and
     under the box (contact: the floor there touches the box's bottom)."""
@@ -82,10 +71,10 @@ def test_point_lamp_with_exact_shadow_and_contact():
     rng = np.random.default_rng(2)
     x = _floor_points(2000, rng, 0.0, 2.0)
     lo, hi = np.array([0.4, 0.4, 0.0]), np.array([0.8, 0.8, 0.4])
-    shadow = _segment_hits_box(x, np.broadcast_to(lamp, x.shape), lo, hi)
+    shadow = segment_hits_box(x, np.broadcast_to(lamp, x.shape), lo, hi)
     under = ((x[:, :2] > 0.4) & (x[:, :2] < 0.8)).all(axis=1)
     # stay 2 mm away from the shadow's and the footprint's edges
-    jitter = [_segment_hits_box(x + np.array(d), np.broadcast_to(lamp, x.shape), lo, hi)
+    jitter = [segment_hits_box(x + np.array(d), np.broadcast_to(lamp, x.shape), lo, hi)
               for d in ([2e-3, 0, 0], [-2e-3, 0, 0], [0, 2e-3, 0], [0, -2e-3, 0])]
     clear = np.all([j == shadow for j in jitter], axis=0) & ~(np.abs(x[:, :2] - 0.4).min(axis=1) < 2e-3) \
         & ~(np.abs(x[:, :2] - 0.8).min(axis=1) < 2e-3)
@@ -124,29 +113,15 @@ def test_box_top_and_sides_read_the_lamp_and_the_contact_is_dark_in_a_furnace_to
     np.testing.assert_allclose(B, 2.0, rtol=1e-9)
 
 
-def _furnace_scene():
-    """Closed 2 m room (inward) with: a box standing on the floor (bottom face touching it), a second
-    box intersecting the first, a plate 1 mm above the floor (a crevice), a box against the wall.
-    Every face emits 1 and reflects 0.5: B = 2 at every point, whatever the occlusion."""
-    b = SceneBuilder()
-    b.grid(0, 2, 0, 2, 0.0, 6, rho=0.5, emission=1.0)                  # floor, tessellated
-    b.box((0, 0, 0), (2, 2, 2), rho=0.5, emission=1.0, outward=False, skip=("bottom",))
-    b.box((0.3, 0.3, 0.0), (0.8, 0.8, 0.5), rho=0.5, emission=1.0)
-    b.box((0.6, 0.6, 0.3), (1.0, 1.1, 0.9), rho=0.5, emission=1.0)      # intersects the first box
-    b.face([(1.2, 1.2, 1e-3), (1.8, 1.2, 1e-3), (1.8, 1.8, 1e-3), (1.2, 1.8, 1e-3)], 0.5, 1.0, two_sided=True)
-    b.box((1.5, 0.2, 0.5), (2.0, 0.6, 1.2), rho=0.5, emission=1.0)      # touches the wall x = 2
-    return b.scene()
-
-
 def test_furnace_at_every_point():
     """The furnace identity B = E / (1 - rho) at 3000 random points of every face (both sides of the
     two-sided plate), within 1%; points inside the other box are reported invalid. The solve loses
     no light either: every patch reads 2 within 0.1%, except patches wholly inside an object,
     which read only their emission."""
-    scene = _furnace_scene()
+    scene = furnace_scene()
     result = bake(scene, patch_size=0.25, solver="conjugate_gradient", tolerance=1e-7)
     inside = result.patch_visible_area == 0
-    inside &= result._context["hidden"]["contact"] == 0
+    inside &= result._state.hidden.contact == 0
     np.testing.assert_allclose(result.radiosity[~inside], 2.0, rtol=1e-3)
     np.testing.assert_allclose(result.radiosity[inside], 1.0)
     x, n, f = random_face_points(scene, 3000, np.random.default_rng(4))

@@ -1,19 +1,17 @@
-"""Corner values (core.corners): one gather per vertex and normal, moved off creases and contact
+"""Corner values (core.outputs.corners): one gather per vertex and normal, moved off creases and contact
 lines, checked on a furnace with every kind of contact and on a lit room's creases."""
 import numpy as np
 
 from radiosity_addon.core import PointLight, Sky, bake
-from radiosity_addon.core.corners import corner_radiosity, gather_points, side_scores
-
-from .builders import SceneBuilder, corner_mesh
-from .test_gather import _furnace_scene
+from radiosity_addon.core.outputs.corners import corner_radiosity, gather_points, side_scores
+from tests.support.builders import SceneBuilder, corner_mesh, furnace_scene
 
 
 def test_every_corner_of_a_furnace_reads_the_furnace_value():
     """B = E / (1 - rho) = 2 at every corner: on the floor grid around and under the standing box,
     on the box's bottom (a contact), on the intersecting boxes, on both sides of the plate 1 mm
     above the floor, at the room's creases. Corners inside the other box are moved out first."""
-    scene = _furnace_scene()
+    scene = furnace_scene()
     result = bake(scene, patch_size=0.25, solver="conjugate_gradient", tolerance=1e-7)
     mesh = corner_mesh(scene)
     B, valid = corner_radiosity(result, mesh)
@@ -60,7 +58,6 @@ def test_a_room_corner_reads_its_own_wall_not_the_other_one():
 def test_side_scores_pick_the_side_that_sees_the_scene():
     """A two-sided ground with a box on it under the sky: the top sees another region (the box), the
     bottom sees only open sky."""
-    from radiosity_addon.core import Sky
     b = SceneBuilder()
     g = b.grid(-2, 2, -2, 2, 0.0, 4, two_sided=True)
     b.box((-0.5, -0.5, 0), (0.5, 0.5, 1.0))

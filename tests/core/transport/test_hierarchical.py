@@ -1,16 +1,20 @@
-"""Hierarchical transport (core/hierarchy.py): sparse links to patches and clusters, refined where
-the light changes, against the furnace, energy balance, closed-form exchange and the dense path."""
+"""Hierarchical transport (core.transport.hierarchical): sparse links to patches and clusters, refined
+where the light changes, against the furnace, energy balance, closed-form exchange and the dense path;
+its link balance and its chunked passes against the whole."""
+import importlib
+
 import numpy as np
 import pytest
 
-from radiosity_addon.core import InvalidScene, PointLight, SceneTooLarge, bake, clusters, hierarchy
-from radiosity_addon.core.closed_forms import parallel_rectangles, point_to_parallel_rectangle
-from radiosity_addon.core.scenes import cornell_box
+from radiosity_addon.core import InvalidScene, PointLight, SceneTooLarge, bake
+from radiosity_addon.core.transport import hierarchical
+from radiosity_addon.core.transport.hierarchical import balance_links
+from radiosity_addon.core.util import threads
+from tests.support.builders import SceneBuilder, furnace_scene, random_face_points
+from tests.support.closed_forms import parallel_rectangles, point_to_parallel_rectangle
+from tests.support.scenes import cornell_box
 
-from .builders import SceneBuilder, random_face_points
-from .test_gather import _furnace_scene
-
-bake_module = __import__("radiosity_addon.core.bake", fromlist=["bake"])
+bake_module = importlib.import_module("radiosity_addon.core.bake")
 
 
 def _links_to_region(T, rows, region):
@@ -23,14 +27,14 @@ def test_furnace_at_every_patch_and_point():
     """Contacts, intersecting boxes, a 1 mm crevice, a box against the wall, every face emitting 1 and
     reflecting 0.5: B = 2 at every patch open to the scene and at every surface point, with links to
     clusters; uniform B opens no link."""
-    scene = _furnace_scene()
+    scene = furnace_scene()
     result = bake(scene, patch_size=0.25, transport="hierarchical", tolerance=1e-7)
     T = result.transport
     assert result.stats["transport"] == "hierarchical"
     assert T.stats["cluster_links"] > 0.1 * T.stats["links"]
     assert T.stats["links_opened"] == 0
-    hidden = result._context["hidden"]
-    inside = (hidden["valid"] == 0) & (hidden["contact"] == 0)      # wholly inside an object
+    hidden = result._state.hidden
+    inside = (hidden.valid == 0) & (hidden.contact == 0)      # wholly inside an object
     np.testing.assert_allclose(result.radiosity[~inside], 2.0, rtol=1e-3)
     np.testing.assert_allclose(result.radiosity[inside], 1.0)        # its emission only
     x, n, f = random_face_points(scene, 2000, np.random.default_rng(4))
@@ -128,7 +132,7 @@ def test_refinement_opens_the_links_to_clusters_across_the_shadow_edge(monkeypat
     links to clusters wholly in light or shadow, and moves the wall closer to the dense result."""
     scene = _shadowed_floor()
     dense = bake(scene, patch_size=0.25, transport="dense")
-    monkeypatch.setattr(hierarchy, "REFINE_PASSES", 0)
+    monkeypatch.setattr(hierarchical, "REFINE_PASSES", 0)
     coarse = bake(scene, patch_size=0.25, transport="hierarchical")
     monkeypatch.undo()
     fine = bake(scene, patch_size=0.25, transport="hierarchical")
@@ -141,7 +145,7 @@ def test_refinement_opens_the_links_to_clusters_across_the_shadow_edge(monkeypat
         cl = T.col >= T.tree.n_patches
         i, C = T.row[cl], T.col[cl]
         err = T.val[cl] * result.reflectance[i].max(axis=1) * spread[C]
-        return int((err > hierarchy.REFINE_ERROR * result.radiosity[i].sum(axis=1)).sum()), int(cl.sum())
+        return int((err > hierarchical.REFINE_ERROR * result.radiosity[i].sum(axis=1)).sum()), int(cl.sum())
 
     bad_coarse, n_coarse = straddling(coarse)
     bad_fine, n_fine = straddling(fine)
@@ -182,37 +186,50 @@ def test_auto_transport_and_bad_input(monkeypatch):
         bake(scene, patch_size=0.5, transport="hierarchical", max_memory=int(2.005e8))    # elements fit
 
 
-def test_patches_are_smaller_along_the_shadow_edge(monkeypatch):
-    """Patches follow the light: on a floor of 10 cm faces under a lamp and a square blocker, the
-    patches within 0.2 m of the shadow's edge (the blocker's projection from the lamp) are on average
-    less than 0.4 times the size of the others (cells across the edge are halved, clusters.
-    REFINE_LEVELS); without the halving only the split along the edge makes them smaller; and no
-    patch straddles the edge."""
-    b = SceneBuilder()
-    b.grid(0, 4, 0, 4, 0.0, 40, rho=0.8)                                                       # 10 cm faces
-    b.face([(1.5, 1.5, 1.0), (1.5, 2.5, 1.0), (2.5, 2.5, 1.0), (2.5, 1.5, 1.0)], 0.5)           # blocker, down
-    scene = b.scene([PointLight(np.array([2.0, 2.0, 2.5]), np.full(3, 200.0))])
-    half = 0.5 * 2.5 / 1.5                                  # the shadow: a square of half side 0.833 m
-    edge_dist = lambda p: np.abs(np.maximum(np.abs(p[:, 0] - 2), np.abs(p[:, 1] - 2)) - half)
+def test_balance_links_keeps_reciprocity_and_meets_the_targets():
+    rng = np.random.default_rng(4)
+    P = 60
+    area = rng.random(P) + 0.5
+    G = rng.random((P, P)) * (rng.random((P, P)) < 0.3)
+    G = G + G.T                                          # A_i F_ij symmetric
+    F = G / area[:, None] / G.sum(axis=1, keepdims=True).max() * 0.9
+    i, j = np.nonzero(F)
+    target = np.where(rng.random(P) < 0.5, 0.8, np.nan)
+    v = balance_links(i, j, F[i, j], area, target, iterations=2000, tol=1e-10)
+    S = np.zeros((P, P))
+    S[i, j] = v
+    AS = area[:, None] * S
+    assert np.allclose(AS, AS.T, rtol=1e-12, atol=0)
+    rows = S.sum(axis=1)
+    fixed = np.isfinite(target)
+    assert np.allclose(rows[fixed], 0.8, atol=1e-8) and (rows <= 1 + 1e-9).all()
+    # the entries in any order: the same values
+    p = rng.permutation(len(i))
+    assert np.allclose(balance_links(i[p], j[p], F[i, j][p], area, target, iterations=2000, tol=1e-10), v[p])
 
-    def sizes(result):
-        lay = result.layout
-        floor = np.flatnonzero(lay.centroid[:, 2] < 0.01)
-        near = edge_dist(lay.centroid[floor]) < 0.2
-        return lay.area[floor][near].mean() / lay.area[floor][~near].mean(), floor
 
-    result = bake(scene, patch_size=0.5)
-    ratio, floor = sizes(result)
-    assert ratio < 0.4
-    monkeypatch.setattr(clusters, "REFINE_LEVELS", 0)
-    assert sizes(bake(scene, patch_size=0.5))[0] > 0.5
-    lay, el = result.layout, result.elements
-    # every floor patch lies on one side of the edge (its members' centres are all in or all out)
-    mp = lay.member_patch
-    e = lay.members[:, 0]
-    c = el.centroid[e]
-    inside = np.maximum(np.abs(c[:, 0] - 2), np.abs(c[:, 1] - 2)) < half
-    on_floor = np.isin(mp, floor) & (edge_dist(c) > 0.06)   # element centres clear of the edge itself
-    mixed = np.bincount(mp[on_floor], weights=inside[on_floor], minlength=len(lay))
-    count = np.bincount(mp[on_floor], minlength=len(lay))
-    assert ((mixed > 0) & (mixed < count)).sum() == 0
+def test_balance_links_in_chunks_is_the_same_as_whole(monkeypatch):
+    rng = np.random.default_rng(8)
+    P = 300
+    area = rng.random(P) + 0.5
+    G = rng.random((P, P)) * (rng.random((P, P)) < 0.2)
+    G = G + G.T
+    F = G / area[:, None] / G.sum(axis=1, keepdims=True).max() * 0.9
+    i, j = np.nonzero(F)
+    target = np.where(rng.random(P) < 0.5, 0.8, np.nan)
+    whole = balance_links(i, j, F[i, j], area, target)
+    monkeypatch.setattr(threads, "MIN_CHUNK", 100)
+    assert len(threads.split(len(i), runs=i)) > 1
+    assert np.array_equal(balance_links(i, j, F[i, j], area, target), whole)
+
+
+def test_link_transport_in_chunks_is_the_same_as_whole(monkeypatch):
+    result = bake(cornell_box()[0], patch_size=0.1, transport="hierarchical")
+    T = result.transport
+    B = np.random.default_rng(7).random((len(T), 3))
+    whole = T._targets(np.arange(len(T.hit_row))), T.matvec(B)
+    monkeypatch.setattr(threads, "MIN_CHUNK", 64)
+    assert len(threads.split(len(T.hit_row), runs=T.hit_row)) > 1
+    chunked = T._targets(np.arange(len(T.hit_row))), T.matvec(B)
+    assert np.array_equal(whole[0], T.hit_target) and np.array_equal(chunked[0], whole[0])
+    assert np.array_equal(chunked[1], whole[1])

@@ -1,15 +1,13 @@
-"""Lightmap texels (core.texels) against truth: exact coverage, points on the mesh, clamped border
+"""Lightmap texels (core.outputs.texels) against truth: exact coverage, points on the mesh, clamped border
 samples on shared edges (no step across seams), dilation, resolve's preferences, and real bakes
 against a closed-form form factor and a lamp's exact shadow and contact."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core import Cancelled, PointLight, bake
-from radiosity_addon.core.closed_forms import point_to_parallel_rectangle
-from radiosity_addon.core.texels import dilate, rasterize, resolve, texel_inset, texel_radiosity
-
-from .builders import SceneBuilder, rect_uv, uv_mesh
-from .test_gather import _segment_hits_box
+from radiosity_addon.core import Cancelled, PointLight, RadiosityWarning, Sky, bake
+from radiosity_addon.core.outputs.texels import dilate, rasterize, resolve, texel_inset, texel_radiosity
+from tests.support.builders import SceneBuilder, rect_uv, uv_mesh
+from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits_box
 
 MESH_KEYS = ("uv", "corner_pos", "corner_normal", "corner_poly", "triangles")
 
@@ -334,7 +332,7 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
     X = np.stack([(su - 0.02) / 0.96 * 2, (sv - 0.02) / 0.96 * 2, 0 * su], -1).reshape(len(tx), -1, 3)
     on_floor = ((X[..., :2] >= 0) & (X[..., :2] <= 2)).all(axis=-1)
     under = ((X[..., :2] > lo[:2]) & (X[..., :2] < hi[:2])).all(axis=-1)
-    shade = _segment_hits_box(X.reshape(-1, 3), np.broadcast_to(lamp, (X.size // 3, 3)), lo, hi).reshape(under.shape)
+    shade = segment_hits_box(X.reshape(-1, 3), np.broadcast_to(lamp, (X.size // 3, 3)), lo, hi).reshape(under.shape)
     wholly_under = under.all(axis=1)
     clear = ~(under | shade).any(axis=1) & on_floor.any(axis=1)
     assert wholly_under.sum() >= 9 and clear.sum() > 300
@@ -370,7 +368,6 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     moves off the other surface. Every texel is filled, and the texels along the floor agree with
     a gather 2 mm higher (no sky leaking under the floor). Without the inset texel_radiosity
     warns."""
-    from radiosity_addon.core import RadiosityWarning, Sky
     lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
     b = SceneBuilder()
     b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=0.5)

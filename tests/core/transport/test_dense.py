@@ -1,11 +1,14 @@
-"""Energy conservation: reciprocity, row sums, furnace and sphere-interior analytic solutions."""
+"""The dense transport (core.transport.dense) conserves energy: reciprocity, row sums, furnace and
+sphere-interior analytic solutions, the open box's balance, no ray escaping a closed room."""
 import numpy as np
 import pytest
 
 from radiosity_addon.core import Scene, bake
-from radiosity_addon.core.scenes import closed_box, icosphere_interior
+from tests.support.scenes import closed_box, cornell_box, icosphere_interior
 
 METHODS = ["analytic", "raycast", "hemicube", "montecarlo"]
+
+
 OCCLUDERS = [((0.3, 0.3, 0.2), (0.6, 0.6, 0.5)), ((0.1, 0.6, 0.1), (0.3, 0.9, 0.8))]
 
 
@@ -54,7 +57,6 @@ def test_sphere_interior_form_factors_and_nonuniform_emission():
 
 def test_energy_balance_in_an_open_scene():
     """Power absorbed + power escaping = power emitted (open Cornell-like box, no occluders)."""
-    from radiosity_addon.core.scenes import cornell_box
     scene, groups = cornell_box()
     result = bake(scene, patch_size=0.08, form_factors="raycast", solver="direct")
     A, B, H, rho = result.patch_area, result.radiosity, result.irradiance, result.reflectance
@@ -79,5 +81,5 @@ def test_no_ray_escapes_a_closed_room_from_its_creases():
     scene, _ = closed_box(reflectance=rho, emission=E, occluders=OCCLUDERS)
     result = bake(scene, patch_size=0.1, solver="conjugate_gradient", tolerance=1e-7)
     assert result.stats["n_patches"] > 500
-    assert (result._context["escaped"] == 0).all()
+    assert (result._state.escaped == 0).all()
     np.testing.assert_allclose(result.radiosity, E / (1 - rho), rtol=2e-4)

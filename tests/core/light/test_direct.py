@@ -1,10 +1,11 @@
-"""Direct light from point, spot, sun, area lights and the sky, with shadows."""
+"""Direct light at the patches (core.light.direct) from point, spot, sun, area lights and the sky, with
+shadows, against solid angles and closed-form form factors."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core import PointLight, Scene, Sky, SunLight, bake
-
-from .closed_forms import rectangle_solid_angle_from_corner, square
+from radiosity_addon.core import AreaLight, PointLight, Scene, Sky, SunLight, bake
+from tests.support.builders import square, two_polygon_scene
+from tests.support.closed_forms import parallel_rectangles, perpendicular_rectangles, rectangle_solid_angle_from_corner
 
 
 def plane_with(lights, extra=(), rho=0.5, patch_size=0.05):
@@ -75,7 +76,6 @@ def test_uniform_sky_on_open_plane_and_under_a_roof():
     # the sky is estimated by hemisphere rays, F by the contour integral (closed-form tested)
     roof = square(1.0, size=2.0, x0=-0.5, y0=-0.5, up=False)
     roofed = plane_with([Sky((1, 1, 1))], extra=[roof], patch_size=0.25)
-    from .closed_forms import two_polygon_scene
     F = bake(two_polygon_scene(square(0.0), roof), patch_size=0.25, form_factors="analytic").face_irradiance[0, 0]
     assert 0.3 < F < 0.6
     assert roofed.face_irradiance[0, 0] / np.pi == pytest.approx(1 - F, abs=0.01)
@@ -84,9 +84,27 @@ def test_uniform_sky_on_open_plane_and_under_a_roof():
 def test_lights_are_reflected_like_other_energy():
     """A vertical sun lights the floor (rho 0.5) uniformly and misses the black wall standing on its
     edge; the wall receives only the floor's reflection: rho S F(wall -> floor), F = 0.200044."""
-    from .closed_forms import perpendicular_rectangles
     wall = np.array([(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1)], float)      # x = 0, facing +x
     r = plane_with([SunLight((0, 0, -1), (2, 2, 2))], extra=[wall], patch_size=0.1)
     assert r.direct_irradiance[r.patch_face == 1].max() == 0
     np.testing.assert_allclose(r.face_radiosity[0], 0.5 * 2.0, rtol=1e-9)
     np.testing.assert_allclose(r.face_irradiance[1], 0.5 * 2.0 * perpendicular_rectangles(1, 1, 1), rtol=0.005)
+
+
+def test_area_light_matches_emitting_face():
+    """An AreaLight of exitance M gives the same irradiance as an emitting face: M x F."""
+    light = AreaLight(square(1.0, up=False), (2.0, 2.0, 2.0))
+    scene = Scene(square(0.0), [[0, 1, 2, 3]], [[0, 0, 0]], [[0, 0, 0]], lights=[light])
+    result = bake(scene, patch_size=0.125, form_factors="analytic")
+    assert result.face_irradiance[0, 0] == pytest.approx(2 * parallel_rectangles(1, 1, 1), rel=0.005)
+
+
+def test_point_light_on_plane_matches_solid_angle():
+    """Mean irradiance of a square under a point light: (P / 4 pi) * solid angle / area."""
+    h, P = 0.8, 10.0
+    scene = Scene(square(0.0), [[0, 1, 2, 3]], [[0.5] * 3], [[0, 0, 0]],
+                  lights=[PointLight((0.0, 0.0, h), (P, P, P))])   # light above a corner
+    result = bake(scene, patch_size=0.05, form_factors="analytic")
+    truth = P / (4 * np.pi) * rectangle_solid_angle_from_corner(1, 1, h)
+    assert result.face_irradiance[0, 0] == pytest.approx(truth, rel=0.005)
+    assert result.face_radiosity[0, 0] == pytest.approx(0.5 * truth, rel=0.005)

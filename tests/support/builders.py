@@ -1,9 +1,40 @@
-"""Small scene builders for the core tests: polygons added one by one, axis-aligned boxes, grids.
+"""Small scene builders for the tests: polygons (squares, discs), one- and two-polygon scenes,
+polygons added one by one, axis-aligned boxes, grids, the furnace room, and per-corner meshes.
 
 Every face gets its own vertices unless a grid shares them; faces are one-sided unless marked."""
 import numpy as np
 
 from radiosity_addon.core import Scene
+
+#: The unit square in the plane z = 0, counter-clockwise seen from +z.
+UNIT_SQUARE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+
+
+def square(z=0.0, size=1.0, up=True, x0=0.0, y0=0.0):
+    """Axis-aligned square in the plane z, facing +z (up) or -z."""
+    s = size
+    p = [(x0, y0, z), (x0 + s, y0, z), (x0 + s, y0 + s, z), (x0, y0 + s, z)]
+    return np.array(p if up else p[::-1], float)
+
+
+def disc(radius, z, n=96, up=True):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    p = np.stack([radius * np.cos(t), radius * np.sin(t), np.full(n, z)], axis=1)
+    return p if up else p[::-1]
+
+
+def square_scene(vertices=UNIT_SQUARE, faces=([0, 1, 2, 3],), reflectance=((0.5, 0.5, 0.5),), emission=((1, 1, 1),),
+                 lights=()):
+    """A one-face Scene, the unit square (grey, emitting 1), with any of its arguments replaced."""
+    return Scene(vertices, list(faces), reflectance, emission, lights)
+
+
+def two_polygon_scene(receiver, emitter, emitter_exitance=1.0, lights=()):
+    """Black receiver polygon and an emitting, black emitter polygon (each (n,3), CCW = front)."""
+    receiver, emitter = np.asarray(receiver, float), np.asarray(emitter, float)
+    V = np.concatenate([receiver, emitter])
+    faces = [list(range(len(receiver))), list(range(len(receiver), len(V)))]
+    return Scene(V, faces, np.zeros((2, 3)), [[0, 0, 0], [emitter_exitance] * 3], lights)
 
 
 class SceneBuilder:
@@ -85,6 +116,20 @@ class SceneBuilder:
                      two_sided=np.array(self.two, dtype=bool))
 
 
+def furnace_scene():
+    """Closed 2 m room (inward) with: a box standing on the floor (bottom face touching it), a second
+    box intersecting the first, a plate 1 mm above the floor (a crevice), a box against the wall.
+    Every face emits 1 and reflects 0.5: B = 2 at every point, whatever the occlusion."""
+    b = SceneBuilder()
+    b.grid(0, 2, 0, 2, 0.0, 6, rho=0.5, emission=1.0)                  # floor, tessellated
+    b.box((0, 0, 0), (2, 2, 2), rho=0.5, emission=1.0, outward=False, skip=("bottom",))
+    b.box((0.3, 0.3, 0.0), (0.8, 0.8, 0.5), rho=0.5, emission=1.0)
+    b.box((0.6, 0.6, 0.3), (1.0, 1.1, 0.9), rho=0.5, emission=1.0)      # intersects the first box
+    b.face([(1.2, 1.2, 1e-3), (1.8, 1.2, 1e-3), (1.8, 1.8, 1e-3), (1.2, 1.8, 1e-3)], 0.5, 1.0, two_sided=True)
+    b.box((1.5, 0.2, 0.5), (2.0, 0.6, 1.2), rho=0.5, emission=1.0)      # touches the wall x = 2
+    return b.scene()
+
+
 def points_on_face(scene, f, n, rng, margin=0.0):
     """n random points on face f (a convex quad or triangle), kept `margin` (0..0.5, in the face's
     parameters) away from its edges."""
@@ -101,7 +146,7 @@ def points_on_face(scene, f, n, rng, margin=0.0):
 def corner_mesh(scene, faces=None, flat=True):
     """A CornerMesh of the scene's own faces (all, or `faces`): corners at the face vertices with
     the face normal (flat) or the mean normal of the faces sharing the vertex (smooth)."""
-    from radiosity_addon.core.corners import CornerMesh
+    from radiosity_addon.core.outputs.corners import CornerMesh
     faces = np.arange(scene.n_faces) if faces is None else np.asarray(faces)
     cv = np.concatenate([scene.faces[f] for f in faces])
     cp = np.repeat(np.arange(len(faces)), [len(scene.faces[f]) for f in faces])
