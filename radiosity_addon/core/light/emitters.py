@@ -58,7 +58,7 @@ class Emitter:
         hull_area = 0.5 * abs(np.sum(uv[hull, 0] * np.roll(uv[hull, 1], -1) - np.roll(uv[hull, 0], -1) * uv[hull, 1]))
         if abs(hull_area - self.area) > 1e-6 * self.area:
             return self, values
-        w = self._polygon_areas()
+        w = self.polygon_areas()
         mean = (values * w[:, None]).sum(axis=0) / w.sum()
         corners = P[hull]
         if np.cross(corners[1] - corners[0], corners[2] - corners[0]) @ n0 < 0:
@@ -67,7 +67,8 @@ class Emitter:
                      sides=self.sides)
         return em, mean[None]
 
-    def _polygon_areas(self):
+    def polygon_areas(self):
+        """(k,) m^2 of each polygon."""
         P = self.polygons
         nv = np.cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
         return 0.5 * np.einsum("kj,kj->k", nv, self.normals)
