@@ -112,7 +112,7 @@ def test_new_uv_maps_are_packed_into_one_atlas_against_closed_form(addon):
 def test_atlas_texels_equal_per_object_bakes_on_the_same_uvs(addon):
     """User UV maps laid out for an atlas: a plane on the left half, a grey box standing on its right
     edge (it shadows and lights the plane) on the right half, the two islands touching at u = 1/2,
-    so that the plane's texels under the box (all their sub-samples inside it: dilated) border the
+    so that the plane's texels under the box (all their sub-samples inside it: dark) border the
     box's island. Over each object's islands the atlas holds, texel for texel, what the per-object
     bakes of the same UVs hold (1e-4): nothing of the box's light in the plane's texels, no warning."""
     W = 32
@@ -124,7 +124,7 @@ def test_atlas_texels_equal_per_object_bakes_on_the_same_uvs(addon):
     addon.output = "TEXTURE"
     addon.lightmap_size = W
     addon.patch_size = 0.25
-    addon.two_sided = False              # (points inside the box then see its backs: missing, dilated)
+    addon.two_sided = False              # (points inside the box then see its backs: enclosed, dark)
     addon.show_in_viewport = False
     select_only(floor, box)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}

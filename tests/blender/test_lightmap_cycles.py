@@ -1,7 +1,7 @@
 """Lightmap texels against a Cycles texture bake of the same UV layout (COMBINED into a float image:
 exitant radiance B/pi): a plane with a red box standing on it under a point lamp (direct light,
-the box's shadow, colour bleeding). Compared away from the box's footprint: texels the box cuts
-differ by design (the lightmap shows their visible part, Cycles averages in the covered part)."""
+the box's shadow, colour bleeding). Compared away from the box's footprint (the texels it cuts are
+tested against Cycles in test_lightmap_contact.py)."""
 import bpy
 import numpy as np
 

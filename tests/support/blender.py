@@ -161,3 +161,93 @@ def floor_with_own_uv(size=2.0, rho=0.5):
     floor = grid("Floor", size, 0, material=diffuse_material("floor", (rho, rho, rho)))
     floor.data.uv_layers.new(name=UV_NAME)          # a copy of the active UVMap
     return floor
+
+
+def cycles_diffuse_bake(obj, samples=64, seed=0, name="CyclesDiffuse"):
+    """Cycles DIFFUSE bake (direct + indirect + colour: the diffuse exitant radiance B/pi, no emission)
+    of `obj` into a corner colour attribute, as Blender's colour-attribute bake computes it (each
+    original corner at the evaluated corner it maps to); returns its (L,3) values. Bounces 128,
+    clamping and adaptive sampling off, the given seed. The active colour attribute is put back."""
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = samples
+    c.seed = seed
+    c.use_animated_seed = False
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.max_bounces = c.diffuse_bounces = 128
+    c.glossy_bounces = c.transmission_bounces = c.volume_bounces = c.transparent_max_bounces = 0
+    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
+    c.caustics_reflective = c.caustics_refractive = False
+    colours = obj.data.color_attributes
+    active = colours.active_color_name
+    if name not in colours:
+        colours.new(name, "FLOAT_COLOR", "CORNER")
+    colours.active_color_name = name
+    select_only(obj)
+    try:
+        assert bpy.ops.object.bake(type="DIFFUSE", pass_filter={"DIRECT", "INDIRECT", "COLOR"},
+                                   target="VERTEX_COLORS") == {"FINISHED"}
+        return attribute(obj, name)[:, :3]
+    finally:
+        if active and active in colours:
+            colours.active_color_name = active
+
+
+def relative_errors(ours, reference, floor=0.05):
+    """(L,) per-corner relative error |ours - reference| / reference of the RGB means, the reference
+    clipped below at `floor` times its mean over the corners (so dark corners count by their absolute
+    error against that floor)."""
+    ours, reference = np.asarray(ours)[:, :3].mean(axis=1), np.asarray(reference)[:, :3].mean(axis=1)
+    return np.abs(ours - reference) / np.maximum(reference, floor * reference.mean())
+
+
+def point_irradiance(location, power, points, normals):
+    """(N,) irradiance W/m^2 straight from an unshadowed point lamp of `power` W (radius 0) at points
+    with the given unit normals: P cos / (4 pi r^2), 0 behind."""
+    d = np.asarray(location, float) - np.asarray(points, float)
+    r = np.linalg.norm(d, axis=1)
+    cos = np.einsum("ij,ij->i", d, np.asarray(normals, float)) / r
+    return power * np.maximum(cos, 0.0) / (4 * np.pi * r * r)
+
+
+def cycles_texture_bake(obj, name, size, samples=256):
+    """Cycles COMBINED bake (exitant radiance B/pi) of obj into a new size x size float image `name`
+    on its UV map UV_NAME; returns the (H,W,3) pixels, row 0 at v = 0. Bounces unlimited (128),
+    clamping, denoising and adaptive sampling off, seed 0, margin 0 (texels no face covers stay
+    empty). Blender 5.2 averages each texel's samples over the texel, Blender 5.0 over the middle
+    half of the texel (its jitter spans half the UV derivatives)."""
+    image = bpy.data.images.new(name, size, size, float_buffer=True)
+    tree = obj.data.materials[0].node_tree
+    node = tree.nodes.new("ShaderNodeTexImage")
+    node.image = image
+    tree.nodes.active = node
+    obj.data.uv_layers.active = obj.data.uv_layers[UV_NAME]
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device, c.samples, c.seed = "CPU", samples, 0
+    c.use_denoising = c.use_adaptive_sampling = False
+    c.max_bounces = c.diffuse_bounces = 128
+    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
+    c.caustics_reflective = c.caustics_refractive = False
+    scene.render.bake.margin = 0
+    select_only(obj)
+    assert bpy.ops.object.bake(type="COMBINED", target="IMAGE_TEXTURES") == {"FINISHED"}
+    tree.nodes.remove(node)
+    return image_pixels(name)[..., :3]
+
+
+def sun_and_sky(rotation, strength, angle, sky):
+    """A sun lamp (rotation in radians, strength W/m^2, angle in radians) and a uniform world colour
+    `sky` (strength 1)."""
+    bpy.ops.object.light_add(type="SUN", rotation=rotation)
+    sun = bpy.context.object
+    sun.data.energy, sun.data.angle = strength, angle
+    world = bpy.data.worlds.new("World")
+    ensure_node_tree(world)
+    world.node_tree.nodes["Background"].inputs[0].default_value = (*sky, 1.0)
+    bpy.context.scene.world = world
+    return sun

@@ -16,12 +16,13 @@ Stages, as for attributes (job.py): prepare_uv() on the main thread before the w
 undone by discard_uv() when the bake does not finish); layout() reads the evaluated mesh's UVs and
 loop triangles (main thread); core.outputs.lightmaps.texel_values() rasterises and gathers in the
 worker (NumPy only, core/outputs/lightmaps.py and texels.py): every covered texel is gathered at its own surface points with their
-shading normals, on the side the colour attribute shows (core.outputs.sides.chosen_sides), invalid
-sub-samples (inside other objects) resolved from the visible part, then dilated; write_image() and
+shading normals, on the side the colour attribute shows (core.outputs.sides.chosen_sides), and holds
+the mean over the texel (the parts of it under other objects, in contact or inside them, dark, as
+in a Cycles texture bake); only the texels no island covers are dilated; write_image() and
 save_exr() at the end.
-An atlas gathers every object as texel_values() does (object_texels(): its own missing texels
-dilated from its own values only), core.outputs.lightmaps.Atlas.add() lays them into one image, noting texels that two
-objects' islands share, and Atlas.image() dilates into the texels no object covers.
+An atlas gathers every object as texel_values() does (object_texels()),
+core.outputs.lightmaps.Atlas.add() lays them into one image, noting texels that two objects'
+islands share, and Atlas.image() dilates into the texels no object covers.
 """
 import contextlib
 import io
@@ -42,8 +43,9 @@ ATLAS_NAME = "Radiosity Atlas"
 IMAGE_TAG = "radiosity_lightmap"
 #: accepted pixels per side (larger images are refused: the texels would need gigabytes)
 MIN_SIZE, MAX_SIZE = 8, 8192
-#: bytes the rasteriser and the gather keep per sub-sample (points, normals, polygon, flags, values)
-BYTES_PER_SAMPLE = 3 * 8 + 3 * 4 + 4 + 2 + 3 * 8 + 8
+#: bytes the rasteriser and the gather keep per sub-sample (points, normals, polygon, flags, region
+#: label, values)
+BYTES_PER_SAMPLE = 3 * 8 + 3 * 4 + 4 + 2 + 1 + 3 * 8 + 8
 #: a lightmap bake is refused when its texels alone would need more than this
 MEMORY_LIMIT = 4 << 30
 #: preview: an unlinked Image Texture node made active in the object's materials (what solid

@@ -1,13 +1,16 @@
 """Lightmaps from texels (NumPy only, any thread): one object's image (texel_values), an object's
 covered texels for an atlas (object_texels) and the atlas shared by several objects (Atlas). Values
-are radiance B/pi, float32; texels no island covers are dilated from the covered ones for
-margin_rings(margin) rings, the rest take the covered texels' mean (mip levels do not darken)."""
+are radiance B/pi, float32; every texel an island covers has its own value (one under an object or
+a contact reads the dark there, as in a Cycles texture bake); only texels no island covers are
+dilated from the covered ones, for margin_rings(margin) rings, the rest take the covered texels'
+mean (mip levels do not darken)."""
 from dataclasses import dataclass
 
 import numpy as np
 
 from .sides import _side_faces
-from .texels import dilate, rasterize, texel_inset, texel_radiosity
+from .texel_values import dilate, texel_radiosity
+from .texels import rasterize, texel_inset
 
 
 @dataclass
@@ -28,18 +31,20 @@ def margin_rings(margin):
 
 
 def _gather(result, extracted, lay, sides, samples, progress):
-    """Texels of one object's UV layout and their gathered B/pi ((H,W,3) float32, filled (H,W))."""
+    """Texels of one object's UV layout and their gathered B/pi ((H,W,3) float32, filled (H,W)).
+    Polygons shown from the back (sides 1) are rasterised with their corner normals reversed, so
+    that every point texel_radiosity places on them (also the finer ones where regions meet) lies
+    on that side."""
     part = lay.part
     corner_poly = np.repeat(np.arange(part.n_polys), part.loop_total)
-    tx = rasterize(lay.uv, part.corner_pos, part.corner_normal, corner_poly, lay.triangles, lay.size, lay.size,
-                   samples=samples, inset=texel_inset(result.scene))
     sides = np.asarray(sides, dtype=np.int64)
-    poly_face = part.poly_face
+    poly_face, normals = part.poly_face, part.corner_normal
     if (sides == 1).any():
         back_faces, _ = _side_faces(extracted, part, 1)
         poly_face = np.where(sides == 1, back_faces, part.poly_face)
-        back = sides[tx.poly] == 1
-        tx.normals[back] *= -1
+        normals = np.where((sides[corner_poly] == 1)[:, None], -np.asarray(normals), normals)
+    tx = rasterize(lay.uv, part.corner_pos, normals, corner_poly, lay.triangles, lay.size, lay.size,
+                   samples=samples, inset=texel_inset(result.scene))
     B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission)
     return tx, B / np.pi, filled
 
@@ -63,22 +68,11 @@ def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=No
 
 def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None):
     """(Texels, (N,3) float32 radiance B/pi of its N covered texels, stats) of one object of an atlas
-    (worker thread): the values texel_values() gives those texels in the object's own image; texels
-    of its islands whose sub-samples all lie inside other objects are dilated from this object's
-    values only (in a crop around its islands, which the dilation cannot leave)."""
+    (worker thread): the values texel_values() gives those texels in the object's own image (every
+    covered texel has its own; margin is not used here: Atlas.image() dilates)."""
     tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
-    rings = margin_rings(margin)
-    W, H = lay.size, lay.size
     i, j = tx.ij
-    if not len(tx):
-        return tx, np.zeros((0, 3), np.float32), _stats(tx, filled)
-    i0, i1 = max(int(i.min()) - rings - 1, 0), min(int(i.max()) + rings + 2, W)
-    j0, j1 = max(int(j.min()) - rings - 1, 0), min(int(j.max()) + rings + 2, H)
-    crop, done = B[j0:j1, i0:i1], filled[j0:j1, i0:i1]
-    image, reached = dilate(crop, done, rings)
-    if done.any():
-        image[~reached] = image[done].mean(axis=0)
-    return tx, image[j - j0, i - i0].astype(np.float32), _stats(tx, filled)
+    return tx, B[j, i].astype(np.float32), _stats(tx, filled)
 
 
 class Atlas:

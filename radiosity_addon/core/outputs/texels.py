@@ -1,5 +1,4 @@
-"""Lightmap texels: a mesh's UV layout rasterised into gather points, and the gathered values
-turned into an image.
+"""Lightmap texels: a mesh's UV layout rasterised into gather points (their values: texel_values.py).
 
 Conventions (as Blender's image.pixels store them): an image is (H,W,C), row 0 is the BOTTOM of
 the image (v = 0). Texel (i, j) covers u in [i/W, (i+1)/W], v in [j/H, (j+1)/H]; its centre is at
@@ -12,36 +11,23 @@ A sub-sample outside every triangle is moved to the nearest point of the triangl
 texel, so border texels are evaluated on the mesh, at the island's edge (what keeps seams between
 islands continuous). Work is batched over (triangle, texel) pairs of the triangles' texel bounding
 boxes: memory and time grow with the texel count, not texels x triangles.
-
-texel_radiosity(result, texels, poly_face) -> (image (H,W,3) float32 of B in W/m^2, filled (H,W)):
-the gather (Result.radiosity_at) at every sub-sample, reduced per texel by resolve(): the mean of
-the texel's valid sub-samples, inside ones before clamped ones, open ones before those touching
-another face (a contact), so a texel cut by a wall or a contact shows its visible part; texels
-whose sub-samples all lie inside objects are left unfilled. Blender radiance is B / pi (the
-caller divides). dilate(image, filled, margin) then fills missing texels and the margins.
 """
-import warnings
 from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import InvalidScene, RadiosityWarning
-from ..progress import Progress
+from ..errors import InvalidScene
 from .corners import PULL_EPS
 
 #: (triangle, texel) pairs handled per NumPy batch while rasterising.
 PAIR_BATCH = 1 << 18
 #: Sub-samples placed on the mesh per batch while rasterising.
 SAMPLE_BATCH = 1 << 16
-#: Sub-samples gathered per call of Result.radiosity_at (bounds the gather's temporaries).
-GATHER_BATCH = 1 << 16
 #: A sub-sample is inside a triangle when its signed UV distance to every edge is >= -INSIDE_TOL
 #: texels; two triangles overlap at a sub-sample when it lies more than INSIDE_TOL inside both.
 INSIDE_TOL = 1e-9
 #: Overlaps of a triangle and a texel below this fraction of the texel are rounding, not coverage.
 AREA_TOL = 1e-12
-
-
 @dataclass
 class Texels:
     """Covered texels of one image and their sub-samples (N texels, S = samples^2 sub-samples each,
@@ -53,7 +39,8 @@ class Texels:
     inside (N,S) bool: the sub-sample lay inside a triangle before clamping; overlap (N,) bool: the
     texel is covered by two triangles at different 3-D locations (or facing opposite ways), i.e. by
     overlapping UV islands; the sub-sample then takes the lowest-numbered triangle. inset: metres
-    sub-samples were kept off their triangle's edges."""
+    sub-samples were kept off their triangle's edges. mesh: the rasterised mesh (rasterize's inputs),
+    from which texel_radiosity places finer points in texels that contacts or objects cut."""
     width: int
     height: int
     samples: int
@@ -65,6 +52,7 @@ class Texels:
     inside: np.ndarray
     overlap: np.ndarray
     inset: float = 0.0
+    mesh: object = None
 
     def __len__(self):
         return len(self.texel)
@@ -98,25 +86,60 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
     (texel_inset(scene)) so points on creases and contact lines leave the other surface."""
     uv, pos, nrm, cpoly, tris, W, H, n = _raster_inputs(uv, corner_pos, corner_normal, corner_poly, triangles,
                                                          width, height, samples)
-    S = n * n
-    edges = _UVEdges(uv[tris] * (W, H))                                 # (T,3,2) texel units
+    grid = (np.stack(np.meshgrid(np.arange(n), np.arange(n), indexing="ij"), -1).reshape(n * n, 2) + 0.5) / n
+    return _place(_Mesh(uv, pos, nrm, cpoly, tris, W, H), n, grid, inset)
+
+
+class _Mesh:
+    """rasterize()'s checked inputs and what every pass over them needs: the triangles' UV edges in
+    texel units, corner positions and normals (T,3,3), geometric normals (T,3)."""
+
+    def __init__(self, uv, pos, nrm, cpoly, tris, W, H):
+        self.width, self.height = W, H
+        self.cpoly, self.tris = cpoly, tris
+        self.edges = _UVEdges(uv[tris] * (W, H))                          # (T,3,2) texel units
+        self.tri_pos, self.tri_nrm = pos[tris], nrm[tris]
+        tp = self.tri_pos
+        self.geo = _unit(np.cross(tp[:, 1] - tp[:, 0], tp[:, 2] - tp[:, 0]))
+        self.extent = float(np.ptp(pos, axis=0).max()) if len(pos) else 0.0
+
+
+def _place(mesh, n, off, inset):
+    """Texels of `mesh` with sub-samples at the offsets off (S,2) (in texels, from each texel's
+    corner; n: Texels.samples): every covered texel."""
     # 1. (triangle, texel) pairs of positive overlap, and the overlap's area (exact)
-    pt, pa, pf, texel, row = _overlaps(edges, W, H)
-    N = len(texel)
+    pairs = _overlaps(mesh.edges, mesh.width, mesh.height)
+    return _sample(mesh, n, off, inset, *pairs, overlaps=True)
+
+
+def place_only(mesh, off, inset, only, batch):
+    """The Texels of the texels `only` (sorted flat indices) of `mesh`, `batch` texels at a time
+    (a generator), with sub-samples at the offsets off (S,2); overlapping islands are not looked
+    for. The texels' pairs with triangles are found in one pass."""
+    pt, pa, pf, texel, row = _overlaps(mesh.edges, mesh.width, mesh.height, only)
+    order = np.argsort(row, kind="stable")
+    pt, pa, pf, row = pt[order], pa[order], pf[order], row[order]
+    for a in range(0, len(texel), batch):
+        lo, hi = np.searchsorted(row, [a, a + batch])
+        yield _sample(mesh, 0, off, inset, pt[lo:hi], pa[lo:hi], pf[lo:hi], texel[a:a + batch], row[lo:hi] - a)
+
+
+def _sample(mesh, n, off, inset, pt, pa, pf, texel, row, overlaps=False):
+    """Texels of the covered texels `texel` (N,) from their pairs with triangles (_overlaps), with
+    sub-samples at the offsets off (S,2); overlaps: look for overlapping islands."""
+    W, edges, N = mesh.width, mesh.edges, len(texel)
     coverage = np.minimum(np.bincount(row, weights=pa, minlength=N), 1.0)
     # 2. each sub-sample's triangle: the lowest-numbered one containing it, else the nearest one
-    off = (np.stack(np.meshgrid(np.arange(n), np.arange(n), indexing="ij"), -1).reshape(S, 2) + 0.5) / n
     win, inside, multi = _sample_triangles(edges, pt, pf, texel, row, off, W)
     # 3. points and normals of the sub-samples on their triangles (clamped ones: the nearest point)
-    tri_pos = pos[tris]
-    geo = _unit(np.cross(tri_pos[:, 1] - tri_pos[:, 0], tri_pos[:, 2] - tri_pos[:, 0]))
-    points, normals = _sample_points(edges.P, tri_pos, nrm[tris], geo, win, inside, texel, off, W, inset)
-    poly = cpoly[tris[win, 0]].astype(np.int32)
+    points, normals = _sample_points(edges.P, mesh.tri_pos, mesh.tri_nrm, mesh.geo, win, inside, texel, off, W,
+                                     inset)
+    poly = mesh.cpoly[mesh.tris[win, 0]].astype(np.int32)
     # 4. overlapping islands: sub-samples strictly inside two triangles at different 3-D points
     overlap = np.zeros(N, dtype=bool)
-    if multi.any():
-        overlap = _overlapping(edges, tri_pos, geo, pos, pt, row, texel, win, multi, off, W)
-    return Texels(W, H, n, texel, coverage, points, normals, poly, inside, overlap, float(inset))
+    if overlaps and multi.any():
+        overlap = _overlapping(edges, mesh.tri_pos, mesh.geo, mesh.extent, pt, row, texel, win, multi, off, W)
+    return Texels(W, mesh.height, n, texel, coverage, points, normals, poly, inside, overlap, float(inset), mesh)
 
 
 def _raster_inputs(uv, corner_pos, corner_normal, corner_poly, triangles, width, height, samples):
@@ -157,17 +180,26 @@ class _UVEdges:
         return base[..., None] + np.einsum("mec,kc->mek", self.En[t], x)
 
 
-def _overlaps(edges, W, H):
+def _overlaps(edges, W, H, only=None):
     """(triangle, texel) pairs of positive overlap: triangles (n,) int32, overlap areas (n,), whole
     (n,) bool (the texel lies inside the triangle); the covered texels (N,) (row-major indices) and
-    each pair's row (n,) int32 in them."""
+    each pair's row (n,) int32 in them. only: sorted flat texel indices, the only texels wanted."""
     P, orient = edges.P, edges.orient
     lo = np.maximum(np.floor(P.min(axis=1)).astype(np.int64), 0)
     hi = np.minimum(np.ceil(P.max(axis=1)).astype(np.int64) - 1, [W - 1, H - 1])
+    if only is not None and len(only):                 # the triangles' boxes cut to the wanted texels' box
+        lo = np.maximum(lo, [int((only % W).min()), int(only[0] // W)])
+        hi = np.minimum(hi, [int((only % W).max()), int(only[-1] // W)])
     live = np.flatnonzero((orient != 0) & (hi >= lo).all(axis=1))
+    if only is not None and not len(only):
+        live = live[:0]
     square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
     kept = []
     for t, ij in _pairs(live, lo, hi):
+        if only is not None:
+            px = ij[:, 1] * W + ij[:, 0]
+            wanted = only[np.minimum(np.searchsorted(only, px), len(only) - 1)] == px
+            t, ij = t[wanted], ij[wanted]
         o = ij.astype(np.float64)
         D = edges.dist(t, o, square)
         full = (D >= 0).all(axis=(1, 2))
@@ -188,7 +220,7 @@ def _sample_triangles(edges, pt, pf, texel, row, off, W):
     N, S, P = len(texel), len(off), edges.P
     best = np.full(N * S, np.iinfo(np.int64).max, dtype=np.int64)   # (distance as float32 bits, triangle)
     n_in = np.zeros(N * S, dtype=np.int32)                            # triangles strictly containing it
-    for sl in _slices(len(pt), PAIR_BATCH // S):
+    for sl in slices(len(pt), PAIR_BATCH // S):
         t, r, full = pt[sl].astype(np.int64), row[sl].astype(np.int64), pf[sl]
         d = np.zeros((len(t), S), dtype=np.float32)
         strict = np.repeat(full[:, None], S, axis=1)
@@ -216,7 +248,7 @@ def _sample_points(P, tri_pos, tri_nrm, geo, win, inside, texel, off, W, inset):
         reach = np.linalg.norm(np.roll(tri_pos, -2, axis=1) - np.roll(tri_pos, -1, axis=1), axis=2)
         reach /= np.maximum(twice, 1e-300)[:, None]
     points, normals = np.zeros((N, S, 3)), np.zeros((N, S, 3), dtype=np.float32)
-    for sl in _slices(N, SAMPLE_BATCH // S):
+    for sl in slices(N, SAMPLE_BATCH // S):
         w, out = win[sl].ravel(), np.flatnonzero(~inside[sl].ravel())
         q = (_origin(texel[sl], W)[:, None] + off).reshape(-1, 2)
         Q = P[w]
@@ -231,7 +263,7 @@ def _sample_points(P, tri_pos, tri_nrm, geo, win, inside, texel, off, W, inset):
     return points, normals
 
 
-def _overlapping(edges, tri_pos, geo, pos, pt, row, texel, win, multi, off, W):
+def _overlapping(edges, tri_pos, geo, extent, pt, row, texel, win, multi, off, W):
     """(N,) bool: texels with a sub-sample strictly inside two triangles at different 3-D points
     (UV islands that overlap)."""
     P = edges.P
@@ -243,7 +275,7 @@ def _overlapping(edges, tri_pos, geo, pos, pt, row, texel, win, multi, off, W):
     r, t, w = r[k], t[k], win[r[k], s]
     q = _origin(texel[r], W) + off[s]
     here, there = (np.einsum("mk,mkc->mc", _barycentric(P[x], q), tri_pos[x]) for x in (t, w))
-    tol = 1e-6 * np.ptp(pos, axis=0).max()
+    tol = 1e-6 * extent
     apart = (np.linalg.norm(here - there, axis=1) > tol) | (np.einsum("ij,ij->i", geo[t], geo[w]) < 0)
     overlap[r[apart]] = True
     return overlap
@@ -268,7 +300,7 @@ def _pairs(live, lo, hi):
         yield t, lo[t] + np.stack([o % bw[k], o // bw[k]], axis=1)
 
 
-def _slices(total, step):
+def slices(total, step):
     step = max(1, int(step))
     return [slice(s, min(s + step, total)) for s in range(0, total, step)]
 
@@ -346,102 +378,3 @@ def _square_overlap(Q):
     x = np.clip(a[..., 0, None] + ts * dx[..., None], 0.0, 1.0)
     y = a[..., 1, None] + ts * dy[..., None]
     return (0.5 * (x[..., 1:] + x[..., :-1]) * np.diff(y, axis=-1)).sum(axis=(1, 2))
-
-
-# ---------------------------------------------------------------------------------- values
-def resolve(values, valid, texels, contact=None):
-    """(value (N,C), missing (N,) bool) per texel from per-sub-sample values (N,S,C).
-
-    The value is the mean over the texel's best sub-samples, in this order of preference: valid
-    and open inside ones, valid and open clamped ones, then (contact (N,S) bool: the sub-sample
-    touches another face face to face, and reads that pocket's value) valid contact inside ones,
-    valid contact clamped ones. So a texel cut by a wall or a contact takes the visible part's
-    value, and one wholly under a contact the contact's. A texel without a valid sub-sample (all
-    inside objects) is missing (value 0): leave it to dilate()."""
-    values = np.asarray(values, dtype=np.float64)
-    valid = np.asarray(valid, dtype=bool)
-    touch = np.zeros(valid.shape, bool) if contact is None else np.asarray(contact, dtype=bool)
-    rank = np.where(valid, 2 * touch + ~texels.inside, 4)
-    top = rank.min(axis=1)
-    use = (rank == top[:, None]) & (top < 4)[:, None]
-    count = use.sum(axis=1)
-    out = np.einsum("ns,nsc->nc", use.astype(np.float64), np.where(use[..., None], values, 0.0))
-    return out / np.maximum(count, 1)[:, None], count == 0
-
-
-def dilate(image, filled, margin, background=0.0):
-    """(image, filled) with unfilled texels of image (H,W,C) filled, ring by ring for `margin`
-    rings, by the mean of their filled 8-neighbours (filled (H,W) bool). Filled texels never
-    change; texels out of reach stay `background`; no NaNs from unfilled input. Returns copies."""
-    img = np.array(image, copy=True)
-    done = np.array(filled, dtype=bool, copy=True)
-    img[~done] = background
-    for _ in range(int(margin)):
-        if done.all():
-            break
-        w = done.astype(img.dtype)
-        s = _box3(img * w[..., None])
-        c = _box3(w[..., None])[..., 0]
-        new = ~done & (c > 0)
-        if not new.any():
-            break
-        img[new] = s[new] / c[new][:, None]
-        done |= new
-    return img, done
-
-
-def _box3(a):
-    """Sum over each texel's 3 x 3 neighbourhood (zero outside the image) of a (H,W,C)."""
-    p = np.pad(a, ((1, 1), (1, 1), (0, 0)))
-    r = p[:, :-2] + p[:, 1:-1] + p[:, 2:]
-    return r[:-2] + r[1:-1] + r[2:]
-
-
-def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=None, poly_emission=None):
-    """(image (H,W,3) float32 W/m^2, filled (H,W) bool): B leaving each covered texel on the side
-    its normals point to (Blender radiance: divide by pi), from Result.radiosity_at at every
-    sub-sample, reduced by resolve(). filled is False outside the islands and for missing texels
-    (every sub-sample inside an object): dilate() fills those. poly_face (n_polys,) maps mesh
-    polygons to core faces (-1: none; such polygons' sub-samples are gathered with
-    Result.irradiance_at as free points and use poly_reflectance / poly_emission (n_polys,3), as
-    core/outputs/corners.py does). Texels should be rasterised with inset=texel_inset(result.scene).
-    The gather runs GATHER_BATCH sub-samples at a time. progress(fraction, message) returning
-    False cancels (Cancelled)."""
-    scene = result.scene
-    W, H, N, S = texels.width, texels.height, len(texels), texels.samples ** 2
-    if texels.inset < 0.5 * texel_inset(scene):
-        warnings.warn("texels rasterised with inset below texel_inset(scene): points on creases and contact "
-                      "lines may start rays inside other surfaces", RadiosityWarning, stacklevel=2)
-    poly_face = np.asarray(poly_face, dtype=np.int64)
-    if (poly_face >= scene.n_faces).any():
-        raise InvalidScene("texel_radiosity: poly_face refers to a face the scene does not have")
-    if (poly_face < 0).any() and (poly_reflectance is None or poly_emission is None):
-        raise InvalidScene("texel_radiosity: polygons without a core face need poly_reflectance and poly_emission")
-    if poly_reflectance is not None:
-        poly_reflectance, poly_emission = (np.asarray(a, dtype=np.float64) for a in (poly_reflectance, poly_emission))
-    prog = Progress(progress)
-    image = np.zeros((H * W, 3), dtype=np.float32)
-    filled = np.zeros(H * W, dtype=bool)
-    contacts = result.gatherer().contacts
-    chunks = _slices(N, GATHER_BATCH // S)
-    for c, rows in enumerate(chunks):
-        sub = texels.select(rows)
-        x, nrm = sub.points.reshape(-1, 3), sub.normals.reshape(-1, 3)
-        p = sub.poly.ravel()
-        f = poly_face[p]
-        B, valid, touch = np.zeros((len(x), 3)), np.ones(len(x), bool), np.zeros(len(x), bool)
-        sp = prog.sub(c / len(chunks), (c + 1) / len(chunks))
-        k = np.flatnonzero(f >= 0)
-        if k.size:
-            B[k], valid[k] = result.radiosity_at(x[k], nrm[k], f[k], return_valid=True, progress=sp)
-            side = (np.einsum("ij,ij->i", nrm[k], scene.face_normal[f[k]]) < 0).astype(np.int64)
-            touch[k] = contacts.partner(x[k], f[k], side)[0] >= 0
-        k = np.flatnonzero(f < 0)
-        if k.size:
-            h, valid[k] = result.irradiance_at(x[k], nrm[k], None, return_valid=True, progress=sp)
-            B[k] = poly_emission[p[k]] + poly_reflectance[p[k]] * h
-        value, missing = resolve(B.reshape(-1, S, 3), valid.reshape(-1, S), sub, touch.reshape(-1, S))
-        image[sub.texel[~missing]] = value[~missing]
-        filled[sub.texel[~missing]] = True
-    prog(1.0, "texels gathered")
-    return image.reshape(H, W, 3), filled.reshape(H, W)

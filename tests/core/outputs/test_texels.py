@@ -1,11 +1,13 @@
-"""Lightmap texels (core.outputs.texels) against truth: exact coverage, points on the mesh, clamped border
+"""Lightmap texels (core.outputs.texels, texel_values) against truth: exact coverage, points on the mesh, clamped border
 samples on shared edges (no step across seams), dilation, resolve's preferences, and real bakes
 against a closed-form form factor and a lamp's exact shadow and contact."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core import Cancelled, PointLight, RadiosityWarning, Sky, bake
-from radiosity_addon.core.outputs.texels import dilate, rasterize, resolve, texel_inset, texel_radiosity
+from radiosity_addon.core import Cancelled, PointLight, RadiosityWarning, Sky, SunLight, bake
+from radiosity_addon.core.outputs.texel_values import (CONTACT, ENCLOSED, LABELS, OPEN, dilate, resolve,
+                                                       texel_radiosity)
+from radiosity_addon.core.outputs.texels import rasterize, texel_inset
 from tests.support.builders import SceneBuilder, rect_uv, uv_mesh
 from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits_box
 
@@ -118,8 +120,7 @@ def test_sub_samples_lie_on_the_planar_mesh_and_sample_a_linear_function_at_the_
     np.testing.assert_allclose(tx.normals.reshape(-1, 3), np.broadcast_to(n, p.shape), atol=1e-12)
     assert (tx.poly == 0).all()
     a = np.array([0.7, -1.3, 2.1])
-    value, missing = resolve((tx.points @ a)[..., None], np.ones(tx.inside.shape, bool), tx)
-    assert not missing.any()
+    value = resolve((tx.points @ a)[..., None], tx)
     i, j = tx.ij
     c = np.stack([(i + 0.5) / W, (j + 0.5) / H], axis=1)
     s = (np.clip(c, rect[:2], rect[2:]) - rect[:2]) / (np.array(rect[2:]) - rect[:2])     # quad parameters
@@ -167,7 +168,7 @@ def test_islands_sharing_an_edge_show_no_step_across_the_seam():
 
     def f(x):
         return np.sin(3 * x[..., 0]) + np.cos(2 * x[..., 1]) + 2 * x[..., 2] ** 2 + x[..., 2]
-    value, _ = resolve(f(p)[..., None], np.ones(p.shape[:2], bool), tx)
+    value = resolve(f(p)[..., None], tx)
     img, _ = dilate(_image(tx, value), _image(tx, np.ones(len(tx), bool), False), 3)
     y = np.linspace(0.01, 0.99, 200)
     uv_floor = np.stack([np.full_like(y, 0.439), 0.1 + 0.389 * y], 1)
@@ -229,47 +230,40 @@ def test_dilation_fills_margin_rings_only_and_keeps_filled_texels():
     np.testing.assert_array_equal(dilate(img[filled][None], np.ones((1, filled.sum()), bool), 5)[0][0], img[filled])
 
 
-def test_resolve_ignores_invalid_sub_samples_and_prefers_inside_and_open_ones():
-    """Invalid sub-samples are ignored; inside sub-samples win over clamped ones, open ones over
-    contact ones; a texel with no valid sub-sample is missing, and dilation fills it from its
-    neighbours."""
+def test_resolve_averages_the_texel_and_weighs_regions_by_their_shares():
+    """Without regions a texel reads the mean of its sub-samples inside its island (clamped ones only
+    where none is inside). With regions (labels) and their shares of the texel, it reads the sum of
+    share x the mean of that region's sub-samples, whichever sub-samples fall where; a region with a
+    share and no sub-sample takes the value gathered for it (extra), or without one leaves its share
+    to the others; a row of NaN shares reads the plain mean."""
     _, mesh = _quads((UNIT, (0.13, 0.22, 0.71, 0.87)))
     tx = _raster(mesh, 16, 16)
     N, S = tx.inside.shape
     rng = np.random.default_rng(1)
     values = rng.random((N, S, 2))
-    valid = rng.random((N, S)) > 0.3
-    dead = 17
-    valid[dead] = False
-    value, missing = resolve(values, valid, tx)
-    assert missing[dead] and missing.sum() == (~valid.any(axis=1)).sum()
+    plain = resolve(values, tx)
     for k in range(N):
-        if missing[k]:
-            continue
-        use = valid[k] & tx.inside[k] if (valid[k] & tx.inside[k]).any() else valid[k]
-        np.testing.assert_allclose(value[k], values[k][use].mean(axis=0), rtol=1e-12)
+        use = tx.inside[k] if tx.inside[k].any() else np.ones(S, bool)
+        np.testing.assert_allclose(plain[k], values[k][use].mean(axis=0), rtol=1e-12)
     border = np.flatnonzero(tx.inside.any(axis=1) & ~tx.inside.all(axis=1))
     assert border.size > 10
-    ones = np.ones((N, S), bool)
-    v_all, _ = resolve(values, ones, tx)
-    v_in = np.array([values[k][tx.inside[k]].mean(axis=0) for k in border])
-    np.testing.assert_allclose(v_all[border], v_in, rtol=1e-12)          # clamped ones ignored
-    contact = np.zeros((N, S), bool)
-    contact[:, 0] = True
-    v_c, _ = resolve(values, ones, tx, contact)
-    k = np.flatnonzero(tx.inside.all(axis=1))[0]
-    np.testing.assert_allclose(v_c[k], values[k, 1:].mean(axis=0), rtol=1e-12)
-    contact[k] = True
-    np.testing.assert_allclose(resolve(values, ones, tx, contact)[0][k], values[k].mean(axis=0), rtol=1e-12)
-    # the missing texel is filled from its neighbours by dilation
-    img = _image(tx, np.where(missing[:, None], 0.0, value))
-    done = _image(tx, ~missing, False)
-    out, ok = dilate(img, done, 2)
-    i, j = tx.ij
-    assert ok[j[dead], i[dead]]
-    nb = out[j[dead] - 1:j[dead] + 2, i[dead] - 1:i[dead] + 2].reshape(-1, 2)
-    w = done[j[dead] - 1:j[dead] + 2, i[dead] - 1:i[dead] + 2].ravel()
-    np.testing.assert_allclose(out[j[dead], i[dead]], nb[w].mean(axis=0), rtol=1e-12)
+    labels = rng.integers(0, LABELS, (N, S))
+    shares = rng.dirichlet(np.ones(LABELS), N)
+    shares[3] = np.nan
+    full = np.flatnonzero(tx.inside.all(axis=1))
+    k, m = full[0], full[1]
+    labels[k] = [OPEN, OPEN, CONTACT, ENCLOSED]                 # every region has a sub-sample
+    labels[m] = [OPEN, OPEN, CONTACT, CONTACT]                  # no sub-sample is enclosed
+    value = resolve(values, tx, labels, shares)
+    truth = sum(shares[k, c] * values[k][labels[k] == c].mean(axis=0) for c in range(LABELS))
+    np.testing.assert_allclose(value[k], truth, rtol=1e-12)
+    np.testing.assert_allclose(value[3], plain[3], rtol=1e-12)
+    kept = shares[m, OPEN] * values[m, :2].mean(axis=0) + shares[m, CONTACT] * values[m, 2:].mean(axis=0)
+    np.testing.assert_allclose(value[m], kept / (shares[m, OPEN] + shares[m, CONTACT]), rtol=1e-12)
+    gathered = np.array([[5.0, 7.0]])
+    value = resolve(values, tx, labels, shares, (np.array([m]), np.array([ENCLOSED]), gathered))
+    np.testing.assert_allclose(value[m], kept + shares[m, ENCLOSED] * gathered[0], rtol=1e-12)
+    np.testing.assert_allclose(value[k], truth, rtol=1e-12)
 
 
 # ---------------------------------------------------------------------------------- real bakes
@@ -304,12 +298,12 @@ def test_texels_under_a_small_emitter_read_the_closed_form_form_factor():
         texel_radiosity(result, tx, mesh["poly_face"], progress=lambda f, m: False)
 
 
-def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
+def test_a_box_on_a_lit_floor_casts_exact_shadow_and_its_footprint_covers_its_share():
     """A box [0.53,0.97]^2 x [0,0.4] on a 2 m floor lit by a lamp to its +x side. Floor texels
-    wholly under the box read 0 (the contact); texels cut by the box's footprint read the lit part
-    only: the mean over their inside sub-samples that are valid and not under the box (positive,
-    and at most the unoccluded value); no texel clear of the footprint and the shadow is darker
-    than its unoccluded direct light."""
+    wholly under the box read 0 (the contact); a texel the footprint cuts reads its visible part
+    times its visible share (the footprint's share reads the contact's 0: the texel's mean, as a
+    Cycles texture bake takes it), at most the unoccluded value; no texel clear of the footprint and the
+    shadow is darker than its unoccluded direct light."""
     lamp, P = np.array([1.9, 0.8, 1.0]), 40.0
     lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
     rho = 0.5
@@ -326,12 +320,16 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
     v = img[j, i, 0].astype(float)
     assert filled[j, i].all()
 
-    # where each texel's square lies, from a 9 x 9 grid of points over it
-    g = np.linspace(0, 1, 9)
-    su, sv = np.broadcast_arrays((i[:, None, None] + g[None, :, None]) / W, (j[:, None, None] + g[None, None, :]) / W)
-    X = np.stack([(su - 0.02) / 0.96 * 2, (sv - 0.02) / 0.96 * 2, 0 * su], -1).reshape(len(tx), -1, 3)
+    def floor_points(g):       # (N, len(g)^2, 3): the points (i + g, j + g) of every texel on the floor
+        su, sv = np.broadcast_arrays((i[:, None, None] + g[None, :, None]) / W,
+                                     (j[:, None, None] + g[None, None, :]) / W)
+        return np.stack([(su - 0.02) / 0.96 * 2, (sv - 0.02) / 0.96 * 2, 0 * su], -1).reshape(len(tx), -1, 3)
+
+    def beneath(X):
+        return ((X[..., :2] > lo[:2]) & (X[..., :2] < hi[:2])).all(axis=-1)
+    X = floor_points(np.linspace(0, 1, 9))                   # where each texel's square lies
     on_floor = ((X[..., :2] >= 0) & (X[..., :2] <= 2)).all(axis=-1)
-    under = ((X[..., :2] > lo[:2]) & (X[..., :2] < hi[:2])).all(axis=-1)
+    under = beneath(X)
     shade = segment_hits_box(X.reshape(-1, 3), np.broadcast_to(lamp, (X.size // 3, 3)), lo, hi).reshape(under.shape)
     wholly_under = under.all(axis=1)
     clear = ~(under | shade).any(axis=1) & on_floor.any(axis=1)
@@ -341,20 +339,21 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
     x = tx.points
     d = lamp - x
     direct = P / (4 * np.pi) * d[..., 2] / (d * d).sum(-1) ** 1.5               # unoccluded, W/m^2
-    B, valid = result.radiosity_at(x.reshape(-1, 3), tx.normals.reshape(-1, 3), np.zeros(x.size // 3, int),
-                                   return_valid=True)
-    B, valid = B[:, 0].reshape(x.shape[:2]), valid.reshape(x.shape[:2])
-    open_ = ~((x[..., :2] > lo[:2]) & (x[..., :2] < hi[:2])).all(axis=-1)
-    use = tx.inside & valid & open_
+    B = result.radiosity_at(x.reshape(-1, 3), tx.normals.reshape(-1, 3), np.zeros(x.size // 3, int))
+    B = B[:, 0].reshape(x.shape[:2])
+    open_ = ~beneath(x)
+    use = tx.inside & open_
     k = np.flatnonzero(open_.any(axis=1) & ~open_.all(axis=1))        # sub-samples on both sides
     assert len(k) >= 16 and use[k].any(axis=1).all()
     lit_part = (B * use).sum(axis=1)[k] / use[k].sum(axis=1)
-    np.testing.assert_allclose(v[k], lit_part, rtol=0.02)
+    visible = 1 - beneath(floor_points((np.arange(40) + 0.5) / 40)).mean(axis=1)[k]
+    assert (visible > 0.05).all() and (visible < 0.95).all()
+    np.testing.assert_allclose(v[k], visible * lit_part, rtol=0.02, atol=0.01 * lit_part.max())
     assert (v[k] > 0).all()
     unoccluded = rho * (direct * use).sum(axis=1)[k] / use[k].sum(axis=1)
     lit_side = ((i[k] + 0.5) / W - 0.02) / 0.96 * 2 > hi[0] - 0.1      # the footprint's lamp side
     assert lit_side.sum() >= 4
-    assert (v[k][lit_side] >= 0.99 * unoccluded[lit_side]).all()
+    assert (v[k][lit_side] >= 0.97 * visible[lit_side] * unoccluded[lit_side]).all()
     assert (v[k] <= 1.3 * unoccluded + 0.05 * unoccluded.max()).all()
     c = np.flatnonzero(clear)
     w = np.where(tx.inside[c].any(axis=1)[:, None], tx.inside[c], True)
@@ -362,6 +361,88 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_contact_without_blotches():
     assert (v[c] >= floor_direct * (1 - 1e-4)).all()
 
 
+def _convex_hits(p, d, planes):
+    """(N,) True where the rays p + t d (t > 0) pass through the convex solid of `planes`
+    ((normal (F,3), offset (F,)): inside where normal . x < offset)."""
+    n, c = planes
+    num, den = c[None] - p @ n.T, d @ n.T                        # normal . (p + t d) < offset
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = num / den
+    enter = np.where(den < 0, t, -np.inf).max(axis=1)
+    leave = np.where(den > 0, t, np.inf).min(axis=1)
+    parallel_out = ((den == 0) & (num <= 0)).any(axis=1)
+    return (leave > np.maximum(enter, 1e-9)) & ~parallel_out
+
+
+def test_floor_texels_under_standing_sunk_and_intersecting_objects_read_their_share_of_the_dark():
+    """A one-quad floor (rho 0.5) under a sun, with three black objects: a box standing on it (its
+    bottom a contact), a box sunk 0.1 m into it and a faceted sphere intersecting it (the floor
+    inside them is enclosed). Only the sun lights the floor, so the exact value of a floor point is
+    rho S cos(theta) where the sun reaches it and 0 under the objects and in their shadows. Every
+    covered texel is filled (none is left to the dilation, which would carry light under the
+    objects); texels wholly under an object read 0; texels the footprints cut read the lit value
+    times their lit share (the texel's mean, as a Cycles texture bake takes it; checked where the
+    sun's shadow edge does not cross the texel's open part), within 4% of the lit value each and
+    1.5% rms (2% and 1% measured: the shares' sampling); texels clear of objects and shadows read
+    the sun's value."""
+    rho, S = 0.5, 3.0
+    sun = np.array([0.2, 0.12, -1.0]) / np.linalg.norm([0.2, 0.12, -1.0])
+    lit = rho * S * -sun[2]
+    b = SceneBuilder()
+    b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=rho)
+    boxes = [(np.array([0.17, 0.23, 0.0]), np.array([0.79, 0.74, 0.3])),          # standing
+             (np.array([1.13, 0.19, -0.1]), np.array([1.78, 0.66, 0.25]))]        # sunk
+    for lo, hi in boxes:
+        b.box(lo, hi, rho=0.0)
+    centre, r = np.array([0.93, 1.37, 0.1]), 0.36
+    ball = b.uv_sphere(centre, r, segments=24, rings=12, rho=0.0)
+    scene = b.scene([SunLight(sun, (S, S, S))])
+    result = bake(scene, patch_size=0.25)
+    W = 24
+    mesh = uv_mesh(scene, [0], [rect_uv(4, 0.02, 0.02, 0.98, 0.98)])
+    tx = _raster(mesh, W, W, inset=texel_inset(scene))
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    i, j = tx.ij
+    v = img[j, i, 0].astype(float)
+    assert filled[j, i].all()
+
+    nrm = scene.face_normal[ball]                  # the sphere as a convex solid: its faces' planes
+    planes = (nrm, np.einsum("ij,ij->i", nrm, scene.vertices[[scene.faces[f][0] for f in ball]]))
+
+    def where(g):
+        """(dark, shadow) (N, len(g)^2) at the floor points (i + g, j + g) of every texel."""
+        su, sv = np.broadcast_arrays((i[:, None, None] + g[None, :, None]) / W,
+                                     (j[:, None, None] + g[None, None, :]) / W)
+        X = np.stack([(su - 0.02) / 0.96 * 2, (sv - 0.02) / 0.96 * 2, 0 * su], -1).reshape(-1, 3)
+        dark, shadow = np.zeros(len(X), bool), np.zeros(len(X), bool)
+        near = np.flatnonzero(np.linalg.norm(X[:, :2] - centre[:2], axis=1) < r)      # (only those can be inside)
+        dark[near] = (X[near] @ planes[0].T < planes[1]).all(axis=1)
+        rel = centre - X
+        near = np.flatnonzero(np.linalg.norm(rel - (rel @ -sun)[:, None] * -sun, axis=1) < r)   # rays passing by
+        shadow[near] = _convex_hits(X[near], -sun, planes)
+        for lo, hi in boxes:
+            dark |= ((X[:, :2] > lo[:2]) & (X[:, :2] < hi[:2])).all(axis=1)
+            shadow |= segment_hits_box(X, X - 10 * sun, lo, hi)
+        return dark.reshape(len(tx), -1), (shadow & ~dark).reshape(len(tx), -1)
+    dark, shadow = where((np.arange(24) + 0.5) / 24)
+    truth = lit * (~dark & ~shadow).mean(axis=1)
+    inner = tx.coverage == 1
+    wholly = inner & dark.all(axis=1)
+    assert wholly.sum() >= 30
+    assert (v[wholly] == 0).all()
+    # texels the footprints cut, whose open part is all in the sun or all in shadow
+    cut = inner & dark.any(axis=1) & ~dark.all(axis=1)
+    one_light = ~(shadow.any(axis=1) & (~dark & ~shadow).any(axis=1))
+    k = np.flatnonzero(cut & one_light)
+    assert len(k) >= 25 and (truth[k] > 0.3 * lit).sum() >= 15, (len(k), (truth[k] > 0.3 * lit).sum())
+    err = (v[k] - truth[k]) / lit
+    rms = np.sqrt((err ** 2).mean())
+    assert np.abs(err).max() < 0.04 and rms < 0.015, (np.abs(err).max(), rms)
+    # and the floor clear of everything (over the whole texel) reads the sun exactly
+    dark, shadow = where(np.linspace(0, 1, 9))
+    clear = inner & ~dark.any(axis=1) & ~shadow.any(axis=1)
+    assert clear.sum() > 250
+    np.testing.assert_allclose(v[clear], lit, rtol=1e-5)
 def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     """The box's four walls under a lamp and a sky: their border texels' clamped points lie on the
     floor (the walls' bottom edges) and on the box's vertical edges, which inset=texel_inset(scene)
@@ -386,7 +467,7 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     x = tx.points.reshape(-1, 3).copy()
     x[:, 2] = np.maximum(x[:, 2], 2e-3)
     ref = result.radiosity_at(x, tx.normals.reshape(-1, 3), mesh["poly_face"][tx.poly.ravel()])
-    ref, _ = resolve(ref.reshape(len(tx), -1, 3), np.ones(tx.inside.shape, bool), tx)
+    ref = resolve(ref.reshape(len(tx), -1, 3), tx)
     # both are gathers with their own noise: about 0.5-1% each, and up to 4% between seeds in the
     # texels beside the box's vertical edges (the light changes steeply there); a leak under the
     # floor shows as 40% in every texel along it (see the inset check below)
