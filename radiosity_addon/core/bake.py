@@ -16,7 +16,7 @@ import numpy as np
 from .discretize.clusters import cluster
 from .discretize.elements import make_elements
 from .discretize.patchset import single
-from .discretize.signature import light_signature
+from .discretize.signature import light_signature, refine_crevices
 from .discretize.uniform import auto_patch_size, count_patches, subdivide
 from .errors import InvalidScene, SceneTooLarge
 from .formfactors import NEEDS_RAYS
@@ -123,6 +123,17 @@ def _discretize(scene, patch_size, clustered, transport, solver, opts, state):
                                                                       state.seed))
         hier = transport == "hierarchical" or (
             transport == "auto" and solver in hierarchical.SOLVERS and len(layout) > AUTO_HIERARCHICAL_PATCHES)
+        if not hier:
+            # elements in crevices (a gap behind a cabinet) are cut to the gap's width, and their
+            # patches stay that fine: light falls off across a gap's depth within a few widths, and a
+            # patch as large as the element carries the light of its mouth deep into it. (Not on the
+            # hierarchical path yet: its links and memory budget are sized on the patches as they are.)
+            elements, level, rays = refine_crevices(scene, elements, lambda els: ElementRays(
+                scene, els, opts["ray_backend"]), state.seed, rays=state.rays)
+            if level.any():
+                state.rays = rays
+                layout = cluster(scene, elements, patch_size,
+                                 light_signature(scene, elements, state.rays, patch_size, state.seed), level)
         need = _check_links(len(layout), opts) if hier else check_memory(len(layout), solver, opts["max_memory"])
         return elements, layout, layout, hier, need
     need = check_memory(count_patches(scene, patch_size), solver, opts["max_memory"])

@@ -11,7 +11,9 @@ tessellation:
   direction cones (about 45 degrees), same emitting or not, similar reflectance (within 0.05). A
   tessellated wall becomes patches of about size x size; a small sphere about 26 patches;
 - with a light signature (discretize.signature.light_signature), only sides that receive about the same direct
-  light and are about as enclosed share a patch: patches split along shadows and contacts.
+  light and are about as enclosed share a patch: patches split along shadows and contacts;
+- elements cut in crevices (discretize.signature.refine_crevices, `level` > 0) are grouped on a grid of
+  size / 2^level, so the patches in a gap stay as fine as its elements.
 Cells whose sides do not share one signature are split into halves SPLIT_LEVELS times. The patches
 are a discretize.patchset.PatchSet.
 """
@@ -33,17 +35,22 @@ _DIRECTIONS = np.array([(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z 
 _DIRECTIONS /= np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True)
 
 
-def cluster(scene, elements, size, signature=None):
+def cluster(scene, elements, size, signature=None, level=None):
     """Group element sides into patches of about `size` metres (see the module docstring).
-    signature: (E,2) ints (discretize.signature.light_signature): only sides with equal ones share a patch."""
+    signature: (E,2) ints (discretize.signature.light_signature): only sides with equal ones share a patch.
+    level: (E,2) ints, how many times each element side was cut in a crevice (None: 0)."""
     sides = existing_sides(scene, elements)
     e, s = sides[:, 0], sides[:, 1]
     f = elements.face[e]
     pieces = np.bincount(elements.face, minlength=scene.n_faces)
     big = pieces[f] > 1
+    lev = np.zeros(len(sides), dtype=np.int64) if level is None else np.asarray(level, dtype=np.int64)[e, s]
+    scale = 0.5 ** lev                                   # (n,) each side's cell, in units of `size`
     key = np.zeros((len(sides), 9), dtype=np.int64)
     if signature is not None:
         key[:, 8] = signature[e, s]
+    if level is not None:
+        key = np.concatenate([key, lev[:, None]], axis=1)     # cells of different sizes never merge
     # faces cut into several elements: a grid in the face's own plane
     t, b = plane_basis(scene.face_normal)
     uv = np.stack([np.einsum("ij,ij->i", elements.centroid, t[elements.face]),
@@ -52,10 +59,10 @@ def cluster(scene, elements, size, signature=None):
     cv = np.einsum("ekj,ej->ek", elements.corners, b[elements.face])
     lo = np.full((scene.n_faces, 2), np.inf)
     np.minimum.at(lo, elements.face, np.stack([cu.min(axis=1), cv.min(axis=1)], axis=1))
-    cell2 = np.floor((uv - lo[elements.face]) / size).astype(np.int64)
+    cell2 = np.floor((uv[e] - lo[f]) / (size * scale[:, None])).astype(np.int64)          # per side
     # small faces: region, 3-D cell, direction cone, emission, reflectance
     region = regions(scene)[f]
-    cell3 = np.floor(elements.centroid[e] / size + GRID_OFFSET).astype(np.int64)
+    cell3 = np.floor(elements.centroid[e] / (size * scale[:, None]) + GRID_OFFSET).astype(np.int64)
     nrm = side_normals(elements)[e, s]
     cone = (nrm @ _DIRECTIONS.T).argmax(axis=1)
     emits = scene.side_emission(f, s).any(axis=1)
@@ -63,7 +70,7 @@ def cluster(scene, elements, size, signature=None):
     key[:, 0] = np.where(big, 1, 0)
     key[:, 1] = s
     key[big, 2] = f[big]
-    key[big, 3:5] = cell2[e[big]]
+    key[big, 3:5] = cell2[big]
     small = ~big
     key[small, 2] = region[small]
     key[small, 3:6] = cell3[small]
@@ -73,17 +80,17 @@ def cluster(scene, elements, size, signature=None):
         # cells whose sides do not all share one signature hold a shadow edge or a contact: cut them
         # into cells of half the size (SPLIT_LEVELS times), where the elements are small enough
         key = np.concatenate([key, np.zeros((len(key), 1), dtype=np.int64)], axis=1)
-        for level in range(1, SPLIT_LEVELS + 1):
+        for split in range(1, SPLIT_LEVELS + 1):
             edge = _mixed_cells(key)
             if not edge.any():
                 break
-            cs = size / 2 ** level
-            fine2 = np.floor((uv - lo[elements.face]) / cs).astype(np.int64)
-            fine3 = np.floor(elements.centroid[e] / cs + GRID_OFFSET).astype(np.int64)
+            cs = size / 2 ** split
+            fine2 = np.floor((uv[e] - lo[f]) / (cs * scale[:, None])).astype(np.int64)
+            fine3 = np.floor(elements.centroid[e] / (cs * scale[:, None]) + GRID_OFFSET).astype(np.int64)
             eb, es = edge & big, edge & small
-            key[eb, 3:5] = fine2[e[eb]]
+            key[eb, 3:5] = fine2[eb]
             key[es, 3:6] = fine3[es]
-            key[edge, 9] = level
+            key[edge, -1] = split
     return from_sides(scene, elements, sides, key)
 
 
