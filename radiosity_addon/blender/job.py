@@ -45,6 +45,7 @@ class Job:
         self.corner_mode = settings.corner_values
         # per object the side `attribute_name` shows (read here: the worker must not touch Blender data)
         self.side_override = {p.obj.name: getattr(p.obj, "radiosity_side", "AUTO") for p in extracted.targets}
+        self.back_shown = {}             # object name -> share of its area shown from the back (run())
         self.values = None               # per target part: ({side: (L,3)}, chosen sides), from run()
         self.result = None
         self.partial = None              # (radiosity, patches) while a shooting solve converges
@@ -106,10 +107,22 @@ class Job:
         for k, part in enumerate(parts):
             sub = None if progress is None else Progress(
                 lambda f, m, k=k, name=part.obj.name: progress((k + f) / len(parts), f"corners of '{name}': {m}"))
-            sides = chosen_sides(self.result, ex, part, self.side_override.get(part.obj.name, "AUTO"))
+            override = self.side_override.get(part.obj.name, "AUTO")
+            sides = chosen_sides(self.result, ex, part, override)
+            for other in ex.targets:          # linked duplicates show the same sides
+                if other.obj.data.name_full == part.obj.data.name_full:
+                    self._note_sides(other.obj.name, part, sides, override)
             values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub, sides)
             out.append((part, values, sides))
         return out
+
+    def _note_sides(self, name, part, sides, override):
+        """Remember the share of `name`'s area that shows its back, and whether it was asked for
+        (Object.radiosity_side BACK), for the summary."""
+        area = part.poly_area.sum()
+        share = float((part.poly_area * sides).sum() / area) if area > 0 else float(np.any(sides))
+        if share > 0:
+            self.back_shown[name] = (share, override == "BACK")
 
     def _texel_values(self, progress):
         """Lightmap of every target object, or their atlas (worker thread): texels on the side its
@@ -125,7 +138,9 @@ class Job:
                              f"use the same texels, which show '{owner[lay.mesh]}'")
                 continue
             owner[lay.mesh] = lay.name
-            sides = chosen_sides(self.result, self.extracted, lay.part, self.side_override.get(lay.name, "AUTO"))
+            override = self.side_override.get(lay.name, "AUTO")
+            sides = chosen_sides(self.result, self.extracted, lay.part, override)
+            self._note_sides(lay.name, lay.part, sides, override)
             if atlas is None:
                 rgb, stats = lightmaps.texel_values(self.result, self.extracted, lay, sides, progress=sub,
                                                    **self.lightmap_options)
@@ -197,7 +212,8 @@ class Job:
                    f"{s['iterations']} iterations, residual {s['residual']:.1e}"
                    + ("" if s["converged"] else " (NOT converged)")
                    + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else "")
-                   + (f"; lightmaps: {', '.join(images[:3])}" + (" ..." if len(images) > 3 else "") if images else ""))
+                   + (f"; lightmaps: {', '.join(images[:3])}" + (" ..." if len(images) > 3 else "") if images else "")
+                   + _back_note(self.back_shown))
         rs = context.scene.radiosity
         rs["_last_patches"] = int(s["n_patches"])
         rs["_last_seconds"] = float(self.seconds)
@@ -208,6 +224,19 @@ class Job:
         rs["_last_attribute"] = self.attribute_name       # what Render with Baked Light shows
         rs["_last_two_sided"] = bool(ex.two_sided)
         return summary
+
+
+def _back_note(back_shown):
+    """The summary's note naming every object shown (wholly or in part) from its back: chosen
+    automatically (core.outputs.sides.chosen_sides: its normals point away from the scene) or asked
+    for with Object.radiosity_side. back_shown: {name: (share of its area, asked)}."""
+    def names(asked):
+        shown = sorted((n, share) for n, (share, a) in back_shown.items() if a == asked)
+        return len(shown), ", ".join(f"'{n}'" + ("" if share > 0.999 else f" ({100 * share:.0f}% of its area)")
+                                     for n, share in shown)
+    (n_auto, auto), (_, asked) = names(False), names(True)
+    return ((f"; shown from the back ({'its' if n_auto == 1 else 'their'} normals point away from the scene): "
+             + auto if auto else "") + ("; shown from the back as Radiosity Side asks: " + asked if asked else ""))
 
 
 def _overlap_notes(name, stats):

@@ -44,19 +44,24 @@ class MeshPart:
     poly_reflectance: np.ndarray = None    # (n_polys,3)
     poly_emission: np.ndarray = None       # (n_polys,3) W/m^2
     original: CornerMesh = None    # the original mesh's corners when modifiers changed the topology
+    original_poly: np.ndarray = None   # (L_original,) evaluated polygon each of them is baked on, -1: at its
+                                       # original vertex (origins.map_corners)
+    original_exact: np.ndarray = None  # (L_original,) bool: found through an exact vertex copy
     corner_target: np.ndarray = None   # (L,3) centre of the loop triangle each corner is baked on
+    corner_plane: np.ndarray = None    # (L,3) unit normal (either sign) of that triangle
     skipped: int = 0             # degenerate polygons left out
 
     def corner_mesh(self):
         """The core.outputs.corners.CornerMesh of this mesh's corners (the original mesh's when modifiers
-        changed its topology: those corners are free points of the gather)."""
+        changed its topology, placed on the evaluated surface by origins.map_corners)."""
         if not self.matches_original:
             return self.original
         poly_of = np.repeat(np.arange(self.n_polys), self.loop_total)
         centroid = np.stack([np.bincount(poly_of, weights=self.corner_pos[:, k], minlength=self.n_polys)
                              for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
         return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
-                          self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target)
+                          self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target,
+                          corner_face_normal=self.corner_plane)
 
 
 @dataclass
@@ -94,20 +99,26 @@ def _mesh_arrays(matrix, mesh):
 
 
 def _loop_triangle_centres(mesh, co):
-    """(L,3) centre of the first of Blender's loop triangles that holds each corner: a vertex
-    colour bake evaluates a corner on that triangle, so the gather leans towards its centre."""
+    """(L,3) centre and (L,3) unit normal (either sign) of the first of Blender's loop triangles
+    that holds each corner: a vertex colour bake evaluates a corner on that triangle, so the gather
+    leans towards its centre, in its plane where the shading normal's tangent plane would go under it
+    (CornerMesh.corner_face_normal)."""
     mesh.calc_loop_triangles()
     tri = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
     mesh.loop_triangles.foreach_get("loops", tri)
     tri = tri.reshape(-1, 3)
     cv = np.empty(len(mesh.loops), dtype=np.int64)
     mesh.loops.foreach_get("vertex_index", cv)
-    centre = co[cv[tri]].mean(axis=1)
-    out = np.zeros((len(mesh.loops), 3))
+    p = co[cv[tri]]
+    centre = p.mean(axis=1)
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    out, plane = np.zeros((len(mesh.loops), 3)), np.zeros((len(mesh.loops), 3))
     order = np.arange(len(tri))[::-1]             # the first triangle holding a loop wins
     for k in range(3):
         out[tri[order, k]] = centre[order]
-    return out
+        plane[tri[order, k]] = normal[order]
+    return out, plane
 
 
 def corner_normals(matrix, mesh):
@@ -178,7 +189,7 @@ class _Builder:
             normal = -normal
         part = MeshPart(obj, len(m.lstart), self.n_polys, m.corner_pos, m.cvert, m.cedge, m.lstart, m.ltotal,
                         normal, area, m.mat_idx, m.sharp, m.matches, corner_normal=m.cnormal,
-                        corner_target=m.ctarget)
+                        corner_target=m.ctarget, corner_plane=m.cplane)
         self.parts.append(part)
         if len(m.lstart) == 0:
             return
@@ -231,6 +242,7 @@ class _MeshData:
     sharp: np.ndarray
     cnormal: np.ndarray
     ctarget: np.ndarray
+    cplane: np.ndarray
     matches: bool              # the evaluated mesh has the original's polygons and corners
     mat_props: list            # (reflectance, emission) per material slot, front
     back_props: list           # the same seen from behind
@@ -249,7 +261,7 @@ def _read_mesh(obj, ob_eval, matrix, notes):
     try:
         co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
         cnormal = corner_normals(matrix, mesh)
-        ctarget = _loop_triangle_centres(mesh, co)
+        ctarget, cplane = _loop_triangle_centres(mesh, co)
         matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
                                        and len(mesh.loops) == len(obj.data.loops))
         slots = [s.material for s in ob_eval.material_slots]
@@ -264,7 +276,7 @@ def _read_mesh(obj, ob_eval, matrix, notes):
             texels = {id(im): _image_texels(im) for im in images if im is not None}
     finally:
         ob_eval.to_mesh_clear()
-    return _MeshData(co, cvert, cedge, lstart, ltotal, mat_idx, sharp, cnormal, ctarget, matches, mat_props,
+    return _MeshData(co, cvert, cedge, lstart, ltotal, mat_idx, sharp, cnormal, ctarget, cplane, matches, mat_props,
                      back_props, images, uv, texels)
 
 
@@ -294,7 +306,8 @@ def _surfaces(m, label, notes):
 
 def _original_corners(obj, r_obj, e_obj):
     """CornerMesh of an object's original mesh (world space) with its materials, for a mesh whose
-    modifiers changed the topology: the attribute lives on these corners."""
+    modifiers changed the topology: the attribute lives on these corners. They are free points at the
+    original vertices until origins.map_corners places them on the evaluated surface."""
     mesh = obj.data
     co, cvert, _, lstart, ltotal, mat_idx, _ = _mesh_arrays(obj.matrix_world, mesh)
     poly_of = np.repeat(np.arange(len(lstart)), ltotal)

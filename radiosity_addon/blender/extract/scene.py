@@ -5,6 +5,7 @@ import numpy as np
 from ...core import Scene
 from .lights import convert_light, world_sky
 from .meshes import Extracted, _Builder
+from .origins import map_corners
 
 
 class ExtractError(Exception):
@@ -39,6 +40,10 @@ def extract(context, targets, two_sided=True, depsgraph=None, duplicate_sides=Fa
         reports.append(f"{n_instances} instance(s) take part in the transport (they are not written)")
     if not b.faces:
         raise ExtractError("no visible mesh faces to bake")
+    # meshes whose modifiers change the topology: their corners on the evaluated surface, as Blender bakes
+    modified = [p for p in b.parts if p.obj is not None and p.obj in targets and not p.matches_original]
+    if modified:
+        map_corners(modified, depsgraph, reports, faces_known=not (two_sided and duplicate_sides))
     lights = []
     for obj in context.scene.objects:
         if obj.type == "LIGHT" and obj.visible_get(view_layer=view_layer):

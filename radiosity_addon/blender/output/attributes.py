@@ -30,9 +30,12 @@ def write_values(extracted, part, values, sides, name="Radiosity", both_sides=Tr
     mesh = part.obj.data
     if part.matches_original:
         chosen = np.repeat(sides, part.loop_total)
-    else:       # modifiers changed the topology: one side for the whole object, by area
+    else:       # modifiers changed the topology: a corner baked on an evaluated polygon shows that
+        # polygon's side; one left at its original vertex the side of the whole object, by area
         back = (part.poly_area * sides).sum() > 0.5 * part.poly_area.sum()
         chosen = np.full(len(mesh.loops), int(back))
+        on = part.original_poly if part.original_poly is not None else np.full(len(mesh.loops), -1)
+        chosen[on >= 0] = np.asarray(sides)[on[on >= 0]]
     main = values[0] if 1 not in values else np.where(chosen[:, None] == 1, values[1], values[0])
     _set_attribute(mesh, name, main)
     if extracted.two_sided and both_sides:

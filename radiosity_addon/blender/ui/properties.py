@@ -82,9 +82,10 @@ class RadiositySettings(bpy.types.PropertyGroup):
         max=1.0, precision=3, update=_to_custom)
     two_sided: BoolProperty(
         name="Two-Sided", default=True,
-        description="Light both sides of every face, as Cycles does. The attribute shows, per island, the side "
-                    "that faces the scene (an object can choose: Object > Radiosity Side); _front and _back hold "
-                    "both. Off: only the side the normal points to receives and emits light")
+        description="Light both sides of every face, as Cycles does. The attribute shows the side the normals "
+                    "point to, or the inside of a room modelled with outward normals (an object can choose: "
+                    "Object > Radiosity Side); _front and _back hold both. Off: only the side the normal points "
+                    "to receives and emits light")
     smooth_angle: FloatProperty(
         name="Smooth Angle", description="Values are averaged across an edge only if the faces meet at less "
         "than this angle (and the edge is not marked sharp and the material is the same)",
@@ -116,8 +117,8 @@ class RadiositySettings(bpy.types.PropertyGroup):
         "are twice this apart); the image is dilated past the islands by at least this", default=1, min=0,
         max=64)
     lightmap_samples: IntProperty(
-        name="Texel Samples", description="Gather points per texel along each axis (texels cut by a wall or a "
-        "contact take their visible samples)", default=2, min=1, max=4)
+        name="Texel Samples", description="Gather points per texel along each axis (a texel cut by a contact or an "
+        "object standing on it reads the mean over the texel, the covered part dark)", default=2, min=1, max=4)
     lightmap_pack: BoolProperty(name="Pack into .blend", default=True,
                                 description="Pack the lightmap images into the .blend file (kept on save)")
     lightmap_save: BoolProperty(name="Save as OpenEXR", default=False,
@@ -147,7 +148,8 @@ class RadiositySettings(bpy.types.PropertyGroup):
     last_error: StringProperty(name="Last Problem", get=_stat("_last_error", ""))
 
 
-SIDES = [("AUTO", "Automatic", "The side that faces the scene: the side whose light reaches other objects"),
+SIDES = [("AUTO", "Automatic", "The side the normals point to, unless it sees no other object and the back is "
+                                "the inside of a closed shape that does (a room with outward normals)"),
          ("FRONT", "Front", "The side the normals point to"),
          ("BACK", "Back", "The side opposite the normals")]
 

@@ -9,9 +9,10 @@ belongs to, as the corners of a Cycles bake do. Corners that share a vertex and 
 gather point unless short probe rays show that they see different surroundings. Where the point still lies inside another object (most
 of its rays reach one-sided backs), it is moved further, RETRY of the way, and gathered again.
 
-side_scores(result) -> (F,2,2): for each face and side, the share of the light leaving it that
-reaches another connected region of the scene, and the share that reaches anything: what a viewer
-of that side can see, used to pick the side a one-value-per-corner output shows.
+side_scores(result) -> (F,2,3): for each face and side, the share of the light leaving it that
+reaches another connected region of the scene, the share that reaches anything, and the share that
+reaches something after a second bounce as well (1 inside a closed shape, small under an open sky):
+what a viewer of that side can see, used to pick the side a one-value-per-corner output shows.
 """
 from dataclasses import dataclass
 
@@ -24,6 +25,9 @@ from ..util.arrays import row_ids
 from ..util.sampling import tangent_frames
 
 PULL_EPS = 8.0
+#: a corner's point moves in its triangle's plane (CornerMesh.corner_face_normal) where moving in the
+#: tangent plane would go under the triangle at more than this slope (flat faces: rounding, not under)
+UNDER_TOL = 0.02
 RETRY = (0.25, 0.6)
 #: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
 #: from a corner to its face's centre
@@ -49,6 +53,10 @@ class CornerMesh:
     poly_emission: np.ndarray = None
     corner_target: np.ndarray = None      # (L,3) where each corner's point moves towards (default:
                                           # its polygon's centre; Blender: its loop triangle's)
+    corner_face_normal: np.ndarray = None  # (L,3) unit geometric normal (either sign) of the triangle
+                                          # each corner's point moves on: where moving in the tangent
+                                          # plane would take it under that triangle (a concave smooth
+                                          # surface), it moves in the triangle's plane instead
 
 
 def gather_points(mesh, eps, flip=False, probe=None):
@@ -58,7 +66,8 @@ def gather_points(mesh, eps, flip=False, probe=None):
     (for retries). flip: the back side (normals reversed).
 
     Every corner has its own point, PULL_EPS ray epsilons into its own face (within the tangent
-    plane). Corners that share a vertex and a normal share one gather point, the mean of theirs,
+    plane; with mesh.corner_face_normal, in the triangle's plane where the tangent plane would take
+    it under the triangle). Corners that share a vertex and a normal share one gather point, the mean of theirs,
     unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
     each point hit) tells them apart: at a contact line a floor corner under the box and one
     beside it see different things, as the corners of a Cycles bake do."""
@@ -67,6 +76,12 @@ def gather_points(mesh, eps, flip=False, probe=None):
     target = mesh.poly_centroid[mesh.corner_poly] if mesh.corner_target is None else mesh.corner_target
     toward = target - pos
     toward -= np.einsum("ij,ij->i", toward, n)[:, None] * n              # stay in the tangent plane
+    if mesh.corner_face_normal is not None:          # ... unless that goes under the corner's triangle
+        g = mesh.corner_face_normal * np.sign(np.einsum("ij,ij->i", mesh.corner_face_normal, n))[:, None]
+        under = np.einsum("ij,ij->i", toward, g) < -UNDER_TOL * np.linalg.norm(toward, axis=1)
+        along = target - pos
+        along -= np.einsum("ij,ij->i", along, g)[:, None] * g
+        toward[under] = along[under]
     dist = np.linalg.norm(toward, axis=1)
     step = np.minimum(PULL_EPS * eps, 0.5 * dist)
     own = pos + (step / np.maximum(dist, 1e-300))[:, None] * toward
@@ -148,9 +163,10 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
 
 
 def side_scores(result):
-    """(F,2,2) per face and side: [share of its light reaching another connected region, share
-    reaching anything], area-weighted over the face's elements (0 for a side that does not exist).
-    Computed once per result (a pass over the whole transport matrix)."""
+    """(F,2,3) per face and side: [share of its light reaching another connected region, share
+    reaching anything, share reaching anything and then, reflected, anything again (sum_j F_ij
+    hits_j: how closed its surroundings are)], area-weighted over the face's elements (0 for a side
+    that does not exist). Computed once per result (two passes over the whole transport matrix)."""
     cached = getattr(result, "_side_scores", None)
     if cached is not None:
         return cached
@@ -162,13 +178,14 @@ def _side_scores(result):
     scene, el, lay = result.scene, result.elements, result.layout
     hits, same = result.transport.region_sums(regions(scene)[lay.face])
     other = hits - same
-    out = np.zeros((scene.n_faces, 2, 2))
+    caught = result.transport.matvec(hits[:, None])[:, 0]
+    out = np.zeros((scene.n_faces, 2, 3))
     for side in (0, 1):
         sp = lay.side_patch[:, side]
         ok = sp >= 0
         w = el.area[ok]
         den = np.bincount(el.face[ok], weights=w, minlength=scene.n_faces)
-        for k, v in enumerate((other, hits)):
+        for k, v in enumerate((other, hits, caught)):
             num = np.bincount(el.face[ok], weights=w * v[sp[ok]], minlength=scene.n_faces)
             out[:, side, k] = num / np.where(den > 0, den, 1.0)
     return out

@@ -10,9 +10,9 @@ averaged at shared vertices (weighted by face area) across smooth edges: not mar
 material, same side, faces meeting at less than `smooth_angle`.
 
 Two-sided bakes write `name_front` (the side the normal points to), `name_back`, and `name`: per
-island, the side that faces the scene (the side whose light reaches other objects more; if neither
-reaches any, the one whose light reaches anything more; on a tie the front), unless the object
-says otherwise (Object.radiosity_side).
+island, the front (the side Blender bakes), unless the front sees none of the other objects and the
+back does (back_by_measures: a room modelled with outward normals and furnished inside, or empty and
+lit inside), or the object says otherwise (Object.radiosity_side).
 
 `part` and `extracted` are the Blender layer's extract MeshPart and Extracted (duck-typed: only
 their arrays are read, and part.corner_mesh()).
@@ -22,8 +22,14 @@ import numpy as np
 from ..discretize.patchset import face_side_means
 from .corners import corner_radiosity, side_scores
 
-#: a side counts as facing the scene more when its share is larger by this much
+#: a side whose light reaches other objects (side_scores) for at most this share sees none of them
+SEES_NONE = 0.01
+#: ... and the back sees them when its share is above SIDE_MARGIN and SEES_RATIO times the front's
+SEES_RATIO = 10.0
 SIDE_MARGIN = 1e-3
+#: a side whose light reaches something, and from there something again, for at least this share
+#: is the inside of a closed shape (a room with windows: about 0.95; a lamp shade: about 0.3)
+CLOSED_SHARE = 0.75
 
 
 def _components(n, i, j):
@@ -109,25 +115,57 @@ def _patch_values(values, patches, extracted, part, side, smooth_angle):
     return _smooth(part, np.full(part.n_polys, side), vals, smooth_angle)
 
 
+def side_measures(result, extracted, part):
+    """(label, {side: (other, hits, caught, light)}): islands()' label of each polygon and, per
+    island (arrays indexed by the label) and side, the area-weighted side_scores (the share of the
+    side's light reaching another connected region, i.e. a mesh not joined to this one; reaching
+    anything; reaching anything and then anything again) and the irradiance arriving there (W/m^2,
+    summed over RGB)."""
+    scores = side_scores(result)
+    H = face_side_means(result.irradiance, result.patches, extracted.scene.n_faces).sum(axis=2)
+    label = islands(part)
+    w = part.poly_area
+    den = np.maximum(np.bincount(label, weights=w, minlength=part.n_polys), 1e-300)
+    out = {}
+    for side in (0, 1):
+        faces, fside = _side_faces(extracted, part, side)
+        ok, f = faces >= 0, np.maximum(faces, 0)
+        per_poly = (scores[f, fside, 0], scores[f, fside, 1], scores[f, fside, 2], H[f, fside])
+        out[side] = tuple(np.bincount(label, weights=w * np.where(ok, v, 0.0), minlength=part.n_polys) / den
+                          for v in per_poly)
+    return label, out
+
+
 def chosen_sides(result, extracted, part, override="AUTO"):
-    """(n_polys,) 0/1: the side `name` shows, one per island (see the module docstring)."""
+    """(n_polys,) 0/1: the side `name` shows, one per island: the front (the side the normal points
+    to, the one Blender bakes) unless the front sees none of the other objects and the back, the
+    inside of a closed shape, does (back_by_measures), or the object says otherwise (override FRONT
+    / BACK)."""
     if not extracted.two_sided or override == "FRONT":
         return np.zeros(part.n_polys, dtype=np.int64)
     if override == "BACK":
         return np.ones(part.n_polys, dtype=np.int64)
-    scores = side_scores(result)
-    per_side = []
-    for side in (0, 1):
-        faces, fside = _side_faces(extracted, part, side)
-        per_side.append(np.where((faces >= 0)[:, None], scores[np.maximum(faces, 0), fside], 0.0))
-    label = islands(part)
-    w = part.poly_area
-    mean = [np.stack([np.bincount(label, weights=w * s[:, k], minlength=part.n_polys) for k in (0, 1)], 1)
-            / np.maximum(np.bincount(label, weights=w, minlength=part.n_polys), 1e-300)[:, None] for s in per_side]
-    other, hits = [m[:, 0] for m in mean], [m[:, 1] for m in mean]
-    back = (other[1] > other[0] + SIDE_MARGIN) | ((np.abs(other[1] - other[0]) <= SIDE_MARGIN)
-                                                 & (hits[1] > hits[0] + SIDE_MARGIN))
-    return back.astype(np.int64)[label]
+    label, m = side_measures(result, extracted, part)
+    return back_by_measures(m[0], m[1]).astype(np.int64)[label]
+
+
+def back_by_measures(front, back):
+    """(n,) True where the back is shown, from side_measures' (other, hits, caught, light) of the
+    front and of the back. All of:
+    - the front's light reaches none of the other objects (share <= SEES_NONE);
+    - the back is enclosed: at least CLOSED_SHARE of its light reaches something and, reflected
+      there, something again (the inside of a closed shape, windows and doors allowed; not a plane
+      over a ground under the open sky, whose light the ground sends on to the sky);
+    - the back's light reaches other objects (a share above SIDE_MARGIN and SEES_RATIO times the
+      front's: a room modelled with outward normals and furnished inside), or more light arrives
+      at the back than at the front (an empty closed room lit inside: Blender's default cube).
+    Everywhere else the front, the side Blender bakes: a box, closed or open, a plane, a lamp shade,
+    anything another object sees from its front, and an open shape whose front faces only the sky
+    (a canopy or a table top over a ground, a lamp shade alone) though its back sees more."""
+    o_f, _, _, H_f = front
+    o_b, _, caught_b, H_b = back
+    sees = o_b > np.maximum(SIDE_MARGIN, SEES_RATIO * o_f)
+    return (o_f <= SEES_NONE) & (caught_b >= CLOSED_SHARE) & (sees | (H_b > H_f))
 
 
 #: the adaptive gather's target and first-pass rays for a side no polygon of the object shows (it
