@@ -1,4 +1,4 @@
-# Targets: make demo | make test | make bench | make extension (and demo-core, test-50, test-52, test-42, test-core)
+# Targets: make demo | make test | make bench | make corpus | make extension (and demo-core, test-50, test-52, test-42, test-core)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -23,7 +23,7 @@ FIND_PYTHON313 := for p in python3.13 "$$(pyenv which python3.13 2>/dev/null)" \
   >/dev/null 2>&1 && { command -v "$$p"; break; }; done
 PYTHON313 ?= $(shell $(FIND_PYTHON313))
 
-.PHONY: venv demo demo-core test test-50 test-52 run-52 test-42 test-core bench extension clean
+.PHONY: venv demo demo-core test test-50 test-52 run-52 test-42 test-core bench corpus extension clean
 
 venv: $(STAMP)
 
@@ -79,6 +79,13 @@ $(VENV)/.bench-installed: $(STAMP) requirements-bench.txt
 
 bench: $(VENV)/.bench-installed
 	$(PY) bench/bench_cornell.py
+
+# The corpus (bench/corpus/, docs/bench/corpus.md): every user-style scene baked with the add-on's defaults
+# and compared per corner with its cached Cycles reference (bench/corpus/refs/); writes
+# bench/results/corpus.md and corpus.json. Scenes without a fresh reference are listed, not failed; bake
+# them with: $(PY) bench/corpus/refs.py [--scenes ...]
+corpus: $(STAMP)
+	$(PY) bench/corpus/run.py
 
 # Blender extension zips (one per platform) built with Blender's own builder shipped inside bpy: that of
 # EXT_PY (default .venv's Blender 5.0; the tests pass their own Python). They carry embreex wheels for
