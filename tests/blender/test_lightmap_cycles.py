@@ -5,32 +5,9 @@ tested against Cycles in test_lightmap_contact.py)."""
 import bpy
 import numpy as np
 
-from radiosity_addon.blender.output.lightmap import UV_NAME
-from tests.support.blender import box_object, floor_with_own_uv, image_pixels, point_lamp, select_only
+from tests.support.blender import box_object, cycles_texture_bake, floor_with_own_uv, image_pixels, point_lamp, select_only
 
 W, BLOCK = 32, 4
-
-
-def _cycles_texture_bake(obj, name, samples):
-    """Cycles COMBINED bake of obj into a new float image `name` on its active UV layer."""
-    image = bpy.data.images.new(name, W, W, float_buffer=True)
-    tree = obj.data.materials[0].node_tree
-    node = tree.nodes.new("ShaderNodeTexImage")
-    node.image = image
-    tree.nodes.active = node
-    obj.data.uv_layers.active = obj.data.uv_layers[UV_NAME]
-    scene = bpy.context.scene
-    scene.render.engine = "CYCLES"
-    c = scene.cycles
-    c.device, c.samples, c.seed = "CPU", samples, 0
-    c.use_denoising = c.use_adaptive_sampling = False
-    c.max_bounces = c.diffuse_bounces = 128
-    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
-    c.caustics_reflective = c.caustics_refractive = False
-    scene.render.bake.margin = 0
-    select_only(obj)
-    assert bpy.ops.object.bake(type="COMBINED", target="IMAGE_TEXTURES") == {"FINISHED"}
-    return image_pixels(name)[..., :3]
 
 
 def test_texels_against_a_cycles_texture_bake(addon):
@@ -45,7 +22,7 @@ def test_texels_against_a_cycles_texture_bake(addon):
     select_only(floor)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     ours = image_pixels("Floor Radiosity")[..., :3]
-    cycles = _cycles_texture_bake(floor, "Cycles", samples=256)
+    cycles = cycles_texture_bake(floor, "Cycles", W, samples=256)
     # blocks of 4 x 4 texels that the box's footprint (grown by one texel) does not touch
     x = (np.arange(W) + 0.5) / W * 2 - 1
     t = 2.0 / W

@@ -83,6 +83,21 @@ def _bvh_distance(obj, points):
 
 
 # ------------------------------------------------------------------------------- against Cycles
+def _against_cycles(addon, obj, label):
+    """Bake the selected obj (500 patches per side), and its corners against one 256-sample Cycles
+    DIFFUSE bake: (rms, p90, share of corners off by more than 10%, mean error) of the relative errors."""
+    addon.auto_patches = 500
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours = attribute(obj)[:, :3]
+    ref = cycles_diffuse_bake(obj, samples=256, seed=0)
+    e = relative_errors(ours, ref)
+    mean_error = ours.mean() / ref.mean() - 1
+    rms, p90 = np.sqrt((e ** 2).mean()), np.percentile(e, 90)
+    print(f"Suzanne, {label}: rms {rms:.3f}, p90 {p90:.3f}, p99 {np.percentile(e, 99):.3f}, {(e > 0.1).sum()} of "
+          f"{len(e)} corners off by more than 10%, mean {mean_error:+.3f}")
+    return rms, p90, (e > 0.1).mean(), mean_error
+
+
 def test_live_subdivision_suzanne_matches_cycles_per_corner(addon):
     """Suzanne under a live Subdivision Surface (level 1, smooth) against a Cycles DIFFUSE bake of the
     same scene, corner by corner. Before the fix her corners were gathered at the original cage's
@@ -93,20 +108,11 @@ def test_live_subdivision_suzanne_matches_cycles_per_corner(addon):
     time, the same corner error against a 2 x 1,024-sample reference (13.6% and 12.4% rms): the
     corners' placement is what is tested."""
     obj = _suzanne(levels=1)
-    addon.auto_patches = 500
     select_only(obj)
-    assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    ours = attribute(obj)[:, :3]
-    ref = cycles_diffuse_bake(obj, samples=256, seed=0)
-    e = relative_errors(ours, ref)
-    mean_error = ours.mean() / ref.mean() - 1
-    rms, p90 = np.sqrt((e ** 2).mean()), np.percentile(e, 90)
-    print(f"Suzanne, live subsurf 1: rms {rms:.3f}, p90 {p90:.3f}, p99 {np.percentile(e, 99):.3f}, "
-          f"{(e > 0.1).sum()} of {len(e)} corners off by more than 10%, mean {mean_error:+.3f}")
+    rms, p90, off, mean_error = _against_cycles(addon, obj, "live subsurf 1")
     assert rms < 0.3 and p90 < 0.2
-    assert (e > 0.1).mean() < 0.2
+    assert off < 0.2
     assert abs(mean_error) < 0.03
-
 
 def test_applied_subdivision_suzanne_matches_cycles_per_corner(addon):
     """The same Suzanne with her Subdivision Surface applied (no modifier left, 7,872 corners): on a
@@ -119,19 +125,10 @@ def test_applied_subdivision_suzanne_matches_cycles_per_corner(addon):
     obj = _suzanne(levels=1)
     select_only(obj)
     bpy.ops.object.modifier_apply(modifier="Subdivision")
-    addon.auto_patches = 500
-    assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    ours = attribute(obj)[:, :3]
-    ref = cycles_diffuse_bake(obj, samples=256, seed=0)
-    e = relative_errors(ours, ref)
-    mean_error = ours.mean() / ref.mean() - 1
-    rms, p90 = np.sqrt((e ** 2).mean()), np.percentile(e, 90)
-    print(f"Suzanne, applied subsurf 1: rms {rms:.3f}, p90 {p90:.3f}, {(e > 0.1).sum()} of {len(e)} corners "
-          f"off by more than 10%, mean {mean_error:+.3f}")
+    rms, p90, off, mean_error = _against_cycles(addon, obj, "applied subsurf 1")
     assert rms < 0.35 and p90 < 0.2
-    assert (e > 0.1).mean() < 0.15
+    assert off < 0.15
     assert abs(mean_error) < 0.03
-
 
 def _modified(kind):
     """One object with the modifiers the issue names, above a ground under a sun and a point lamp."""
