@@ -187,3 +187,22 @@ def random_face_points(scene, n, rng):
     x = np.concatenate([points_on_face(scene, k, 1, rng) for k in f])
     side = np.where(scene.two_sided[f] & (rng.random(len(f)) < 0.5), -1.0, 1.0)
     return x, scene.face_normal[f] * side[:, None], f
+
+
+#: the keys of a uv_mesh that rasterize takes, in its order
+MESH_KEYS = ("uv", "corner_pos", "corner_normal", "corner_poly", "triangles")
+
+
+def raster(mesh, W, H, **kw):
+    """core.outputs.texels.rasterize of a uv_mesh into a W x H image."""
+    from radiosity_addon.core.outputs.texels import rasterize
+    return rasterize(*(mesh[k] for k in MESH_KEYS), W, H, **kw)
+
+
+def uv_quads(*quads):
+    """A scene of planar quads (corners, UV rectangle (u0, v0, u1, v1)) -> (scene, uv_mesh)."""
+    b = SceneBuilder()
+    for corners, _ in quads:
+        b.face(corners)
+    scene = b.scene()
+    return scene, uv_mesh(scene, range(len(quads)), [rect_uv(4, *r) for _, r in quads])
