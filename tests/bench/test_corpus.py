@@ -24,7 +24,6 @@ until their fixes land: their figures were moving.
 """
 import os
 import sys
-import time
 
 import pytest
 
@@ -35,7 +34,7 @@ BENCH = os.path.join(ROOT, "bench")
 if BENCH not in sys.path:
     sys.path.insert(0, BENCH)
 
-import cycles_bake  # noqa: E402  (bench/cycles_bake.py)
+import bench_scenes  # noqa: E402  (bench/bench_scenes.py)
 from corpus import measure  # noqa: E402
 from corpus import refs as corpus_refs  # noqa: E402
 from corpus import scenes as corpus_scenes  # noqa: E402
@@ -55,22 +54,14 @@ def _bound(today):
 
 
 def _bake_defaults(desc):
+    """The add-on's one-click bake of the scene's objects (bench_scenes.addon_bake): the corner values
+    of the side a Cycles vertex bake evaluates ('_front' where two-sided), and the seconds it took."""
     import radiosity_addon
-    radiosity_addon.register()
     try:
-        objs = [bpy.data.objects[n] for n in desc["objects"]]
-        for o in bpy.context.view_layer.objects:
-            o.select_set(False)
-        for o in objs:
-            o.select_set(True)
-        bpy.context.view_layer.objects.active = objs[0]
-        t = time.perf_counter()
-        assert bpy.ops.radiosity.bake() == {"FINISHED"}
-        seconds = time.perf_counter() - t
-        rs = bpy.context.scene.radiosity
-        name = rs.attribute_name + "_front" if rs.attribute_name + "_front" in objs[0].data.color_attributes \
-            else rs.attribute_name
-        return {o.name: cycles_bake.read_corners(o, name) for o in objs}, seconds
+        values, seconds, settings, _, error = bench_scenes.addon_bake(desc)
+        assert values and not error, error
+        name = settings["attribute_name"]
+        return values.get(name + "_front", values[name]), seconds
     finally:
         radiosity_addon.unregister()
 

@@ -13,6 +13,18 @@ from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits
 UNIT = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
 
 
+def _floor_texels(scene, W):
+    """Bake the scene (patches of 0.25 m) and gather face 0's W x W lightmap (UVs 0.02-0.98): the
+    result, its texels and their red values; every covered texel filled."""
+    result = bake(scene, patch_size=0.25)
+    mesh = uv_mesh(scene, [0], [rect_uv(4, 0.02, 0.02, 0.98, 0.98)])
+    tx = raster(mesh, W, W, inset=texel_inset(scene))
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    i, j = tx.ij
+    assert filled[j, i].all()
+    return result, tx, img[j, i, 0].astype(float)
+
+
 def test_dilation_fills_margin_rings_only_and_keeps_filled_texels():
     """Filled texels never change; texels within `margin` rings (Chebyshev distance) of the filled
     ones get the mean of their filled 8-neighbours ring by ring; the rest stay background; NaNs in
@@ -121,14 +133,9 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_its_footprint_covers_its_sh
     b.face([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], rho=rho)
     b.box(lo, hi, rho=rho)
     scene = b.scene([PointLight(lamp, (P, P, P))])
-    result = bake(scene, patch_size=0.25)
     W = 24
-    mesh = uv_mesh(scene, [0], [rect_uv(4, 0.02, 0.02, 0.98, 0.98)])
-    tx = raster(mesh, W, W, inset=texel_inset(scene))
-    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    result, tx, v = _floor_texels(scene, W)
     i, j = tx.ij
-    v = img[j, i, 0].astype(float)
-    assert filled[j, i].all()
 
     def floor_points(g):       # (N, len(g)^2, 3): the points (i + g, j + g) of every texel on the floor
         su, sv = np.broadcast_arrays((i[:, None, None] + g[None, :, None]) / W,
@@ -207,14 +214,9 @@ def test_floor_texels_under_standing_sunk_and_intersecting_objects_read_their_sh
     centre, r = np.array([0.93, 1.37, 0.1]), 0.36
     ball = b.uv_sphere(centre, r, segments=24, rings=12, rho=0.0)
     scene = b.scene([SunLight(sun, (S, S, S))])
-    result = bake(scene, patch_size=0.25)
     W = 24
-    mesh = uv_mesh(scene, [0], [rect_uv(4, 0.02, 0.02, 0.98, 0.98)])
-    tx = raster(mesh, W, W, inset=texel_inset(scene))
-    img, filled = texel_radiosity(result, tx, mesh["poly_face"])
+    result, tx, v = _floor_texels(scene, W)
     i, j = tx.ij
-    v = img[j, i, 0].astype(float)
-    assert filled[j, i].all()
 
     nrm = scene.face_normal[ball]                  # the sphere as a convex solid: its faces' planes
     planes = (nrm, np.einsum("ij,ij->i", nrm, scene.vertices[[scene.faces[f][0] for f in ball]]))
