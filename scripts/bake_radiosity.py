@@ -37,6 +37,9 @@ def parse_args(argv):
     ap.add_argument("--output", choices=("COLOR_ATTRIBUTE", "TEXTURE", "BOTH"),
                     help="colour attribute (default), lightmap images '<object> Radiosity' on the UV map "
                          "RadiosityLightmap, or both")
+    ap.add_argument("--contents", choices=("RADIANCE", "LIGHT"),
+                    help="RADIANCE (default): what Cycles shows, albedo included; LIGHT: the light alone (as a "
+                         "white surface reflects it), for engines that multiply by their own albedo")
     size = ap.add_mutually_exclusive_group()
     size.add_argument("--lightmap-size", type=int, metavar="PIXELS", help="pixels per side of each lightmap (default 128)")
     size.add_argument("--lightmap-density", type=float, metavar="TEXELS_PER_M",
@@ -94,7 +97,7 @@ def main(argv=None):
     for option, prop in (("patch_size", "patch_size"), ("target_patches", "auto_patches"),
                          ("form_factors", "form_factors"), ("solver", "solver"), ("tolerance", "tolerance"),
                          ("rays_per_pair", "rays_per_pair"), ("two_sided", "two_sided"),
-                         ("attribute", "attribute_name"), ("output", "output"), ("lightmap_size", "lightmap_size"),
+                         ("attribute", "attribute_name"), ("output", "output"), ("contents", "contents"), ("lightmap_size", "lightmap_size"),
                          ("lightmap_density", "lightmap_density"), ("exr_depth", "lightmap_depth")):
         value = getattr(args, option)
         if value is not None:

@@ -43,6 +43,7 @@ class Job:
                             tolerance=settings.tolerance, rays_per_pair=settings.rays_per_pair,
                             gather_error=settings.gather_error)
         self.corner_mode = settings.corner_values
+        self.contents = settings.contents          # "RADIANCE" or "LIGHT" (core.outputs.shading)
         # per object the side `attribute_name` shows (read here: the worker must not touch Blender data)
         self.side_override = {p.obj.name: getattr(p.obj, "radiosity_side", "AUTO") for p in extracted.targets}
         self.back_shown = {}             # object name -> share of its area shown from the back (run())
@@ -112,7 +113,8 @@ class Job:
             for other in ex.targets:          # linked duplicates show the same sides
                 if other.obj.data.name_full == part.obj.data.name_full:
                     self._note_sides(other.obj.name, part, sides, override)
-            values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub, sides)
+            values = corner_values(self.result, ex, part, self.corner_mode, self.smooth_angle, sub, sides,
+                                   self.contents)
             out.append((part, values, sides))
         return out
 
@@ -143,11 +145,11 @@ class Job:
             self._note_sides(lay.name, lay.part, sides, override)
             if atlas is None:
                 rgb, stats = lightmaps.texel_values(self.result, self.extracted, lay, sides, progress=sub,
-                                                   **self.lightmap_options)
+                                                   contents=self.contents, **self.lightmap_options)
                 out.append((lay.image, rgb, _overlap_notes(lay.name, stats)))
             else:
                 tx, values, stats = lightmaps.object_texels(self.result, self.extracted, lay, sides, progress=sub,
-                                                           **self.lightmap_options)
+                                                           contents=self.contents, **self.lightmap_options)
                 atlas.add(lay.name, tx, values)
                 notes.extend(_overlap_notes(lay.name, stats))
                 del tx
@@ -164,6 +166,7 @@ class Job:
         names, notes = [], []
         for name, rgb, warned in self.images:
             image = lightmap.write_image(name, rgb)
+            image[lightmap.CONTENTS_KEY] = self.contents
             if self.lightmap_save is not None:
                 try:
                     lightmap.save_exr(image, context.scene, self.lightmap_save, self.lightmap_depth)
@@ -188,6 +191,7 @@ class Job:
         written = []
         for part, values, sides in self.values:
             write_values(ex, part, values, sides, self.attribute_name)
+            part.obj.data[lightmap.CONTENTS_KEY] = self.contents
             written.append(part.obj.name)
         for part, name in self.render_colour:
             set_render_colour(part.obj.data, name)
@@ -223,6 +227,7 @@ class Job:
         rs["_last_summary"] = summary
         rs["_last_attribute"] = self.attribute_name       # what Render with Baked Light shows
         rs["_last_two_sided"] = bool(ex.two_sided)
+        rs["_last_contents"] = self.contents
         return summary
 
 

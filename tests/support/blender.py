@@ -163,10 +163,11 @@ def floor_with_own_uv(size=2.0, rho=0.5):
     return floor
 
 
-def cycles_diffuse_bake(obj, samples=64, seed=0, name="CyclesDiffuse"):
+def cycles_diffuse_bake(obj, samples=64, seed=0, name="CyclesDiffuse", colour=True):
     """Cycles DIFFUSE bake (direct + indirect + colour: the diffuse exitant radiance B/pi, no emission)
     of `obj` into a corner colour attribute, as Blender's colour-attribute bake computes it (each
-    original corner at the evaluated corner it maps to); returns its (L,3) values. Bounces 128,
+    original corner at the evaluated corner it maps to); returns its (L,3) values (colour=False:
+    without the colour pass, the light alone, as a white surface reflects it). Bounces 128,
     clamping and adaptive sampling off, the given seed. The active colour attribute is put back."""
     scene = bpy.context.scene
     scene.render.engine = "CYCLES"
@@ -188,8 +189,8 @@ def cycles_diffuse_bake(obj, samples=64, seed=0, name="CyclesDiffuse"):
     colours.active_color_name = name
     select_only(obj)
     try:
-        assert bpy.ops.object.bake(type="DIFFUSE", pass_filter={"DIRECT", "INDIRECT", "COLOR"},
-                                   target="VERTEX_COLORS") == {"FINISHED"}
+        passes = {"DIRECT", "INDIRECT", "COLOR"} if colour else {"DIRECT", "INDIRECT"}
+        assert bpy.ops.object.bake(type="DIFFUSE", pass_filter=passes, target="VERTEX_COLORS") == {"FINISHED"}
         return attribute(obj, name)[:, :3]
     finally:
         if active and active in colours:
@@ -213,9 +214,10 @@ def point_irradiance(location, power, points, normals):
     return power * np.maximum(cos, 0.0) / (4 * np.pi * r * r)
 
 
-def cycles_texture_bake(obj, name, size, samples=256):
+def cycles_texture_bake(obj, name, size, samples=256, pass_filter=None):
     """Cycles COMBINED bake (exitant radiance B/pi) of obj into a new size x size float image `name`
-    on its UV map UV_NAME; returns the (H,W,3) pixels, row 0 at v = 0. Bounces unlimited (128),
+    on its UV map UV_NAME (with pass_filter: a DIFFUSE bake of those passes, e.g. {"DIRECT",
+    "INDIRECT"}: light only); returns the (H,W,3) pixels, row 0 at v = 0. Bounces unlimited (128),
     clamping, denoising and adaptive sampling off, seed 0, margin 0 (texels no face covers stay
     empty). Blender 5.2 averages each texel's samples over the texel, Blender 5.0 over the middle
     half of the texel (its jitter spans half the UV derivatives)."""
@@ -235,7 +237,11 @@ def cycles_texture_bake(obj, name, size, samples=256):
     c.caustics_reflective = c.caustics_refractive = False
     scene.render.bake.margin = 0
     select_only(obj)
-    assert bpy.ops.object.bake(type="COMBINED", target="IMAGE_TEXTURES") == {"FINISHED"}
+    if pass_filter is None:
+        assert bpy.ops.object.bake(type="COMBINED", target="IMAGE_TEXTURES") == {"FINISHED"}
+    else:
+        assert bpy.ops.object.bake(type="DIFFUSE", pass_filter=set(pass_filter),
+                                   target="IMAGE_TEXTURES") == {"FINISHED"}
     tree.nodes.remove(node)
     return image_pixels(name)[..., :3]
 

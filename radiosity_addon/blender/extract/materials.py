@@ -9,17 +9,15 @@ Colours are linear RGB (Blender's scene-linear space).
   strength S has radiance S*C.
 """
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.outputs.shading import srgb_to_linear
 from ..compat import node_tree
 
 #: Cycles' colour of a surface without a material.
 DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
-
-
-def _srgb_to_linear(c):
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def image_mean(image):
@@ -31,7 +29,7 @@ def image_mean(image):
     image.pixels.foreach_get(px)
     rgb = px.reshape(n, image.channels)[:, :3].astype(np.float64)
     if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
-        rgb = _srgb_to_linear(rgb)
+        rgb = srgb_to_linear(rgb)
     return rgb.mean(axis=0)
 
 
@@ -49,9 +47,19 @@ def _socket_color(socket, notes):
     return np.array(socket.default_value[:3], dtype=np.float64)
 
 
-def base_color_image(mat):
-    """The Image Texture driving the Base Color (Principled) or Color (Diffuse) of the shader on a
-    material's output, or None. Its per-face average replaces the image mean in extract()."""
+@dataclass
+class TextureSpec:
+    """An Image Texture on the Base Color (Principled) or Color (Diffuse): the image, the UV map it
+    reads ("" = the mesh's render UV map, what Cycles uses without a UV Map node), the Mapping
+    node's affine map from UV to image coordinates (2,3), interpolation and extension."""
+    image: object
+    uv_map: str = ""
+    transform: np.ndarray = field(default_factory=lambda: np.eye(2, 3))
+    interpolation: str = "Linear"
+    extension: str = "REPEAT"
+
+
+def _surface_shader(mat):
     tree = getattr(mat, "node_tree", None) if mat is not None else None
     if tree is None:
         return None
@@ -59,26 +67,89 @@ def base_color_image(mat):
     out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)
     if out is None or not out.inputs["Surface"].is_linked:
         return None
-    shader = out.inputs["Surface"].links[0].from_node
-    name = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}.get(shader.type)
+    return out.inputs["Surface"].links[0].from_node
+
+
+def base_color_texture(mat, notes=None):
+    """TextureSpec of the Image Texture driving the Base Color (Principled) or Color (Diffuse) of the
+    shader on a material's output, or None (no such texture, or a vector input not understood: a
+    UV Map node, a Texture Coordinate node's UV and Mapping nodes between them are)."""
+    shader = _surface_shader(mat)
+    name = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}.get(getattr(shader, "type", None))
     sock = shader.inputs[name] if name else None
     if sock is None or not sock.is_linked:
         return None
     node = sock.links[0].from_node
-    if node.type != "TEX_IMAGE" or node.image is None or node.inputs["Vector"].is_linked:
+    if node.type != "TEX_IMAGE" or node.image is None or node.image.size[0] * node.image.size[1] == 0:
         return None
-    return node.image if node.image.size[0] * node.image.size[1] > 0 else None
+    found = _vector(node.inputs["Vector"], notes)
+    if found is None:
+        return None
+    uv_map, transform = found
+    interpolation = node.interpolation if node.interpolation in ("Linear", "Closest") else "Linear"
+    extension = node.extension if node.extension in ("REPEAT", "EXTEND", "CLIP", "MIRROR") else "REPEAT"
+    return TextureSpec(node.image, uv_map, transform, interpolation, extension)
+
+
+def _vector(socket, notes, depth=0):
+    """(uv map name, (2,3) affine map) of what drives an Image Texture's Vector input, or None."""
+    if not socket.is_linked:
+        return "", np.eye(2, 3)
+    link = socket.links[0]
+    node = link.from_node
+    if node.type == "UVMAP":
+        return node.uv_map, np.eye(2, 3)
+    if node.type == "TEX_COORD" and link.from_socket.name == "UV" and not node.from_instancer:
+        return "", np.eye(2, 3)
+    if node.type == "MAPPING" and depth < 8:
+        inner = _vector(node.inputs["Vector"], notes, depth + 1)
+        m = _mapping(node, notes)
+        if inner is None or m is None:
+            return None
+        uv_map, t = inner
+        return uv_map, m[:, :2] @ t + np.concatenate([np.zeros((2, 2)), m[:, 2:]], axis=1)
+    if notes is not None:
+        notes.add(f"an image's coordinates come from a '{node.name}' node: the image's mean colour is used")
+    return None
+
+
+def _mapping(node, notes):
+    """(2,3) affine map of a Mapping node on UVs (rotation about Z only), or None."""
+    inp = node.inputs
+    linked = [k for k in ("Location", "Rotation", "Scale") if k in inp and inp[k].is_linked]
+    rot = np.array(inp["Rotation"].default_value[:]) if "Rotation" in inp else np.zeros(3)
+    if linked or abs(rot[0]) > 1e-9 or abs(rot[1]) > 1e-9:
+        if notes is not None:
+            notes.add(f"Mapping node '{node.name}': only unlinked values and rotations about Z are read; "
+                      "the image's mean colour is used")
+        return None
+    loc = np.array(inp["Location"].default_value[:2]) if "Location" in inp else np.zeros(2)
+    scale = np.array(inp["Scale"].default_value[:2]) if "Scale" in inp else np.ones(2)
+    c, s = math.cos(rot[2]), math.sin(rot[2])
+    R = np.array([[c, -s], [s, c]])
+    kind = node.vector_type
+    if kind in ("POINT", "VECTOR"):          # out = T + R (S v)   (VECTOR: no translation)
+        A, t = R @ np.diag(scale), (loc if kind == "POINT" else np.zeros(2))
+    elif kind == "TEXTURE":                  # the inverse: out = S^-1 R^-1 (v - T)
+        if (np.abs(scale) < 1e-12).any():
+            return None
+        A = np.diag(1.0 / scale) @ R.T
+        t = -A @ loc
+    else:
+        return None
+    return np.concatenate([A, t[:, None]], axis=1)
 
 
 def _image_texels(image):
-    """(H, W, 3) linear RGB texels of an image."""
+    """((H, W, 3) RGB texels of an image as stored, srgb): 8-bit sRGB images keep their encoding
+    (Cycles filters them so, then makes them linear: core.outputs.shading.Texture)."""
     w, h = image.size
     px = np.empty(w * h * image.channels, dtype=np.float32)
     image.pixels.foreach_get(px)
     rgb = px.reshape(h, w, image.channels)[..., :3].astype(np.float64)
-    if not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"):
-        rgb = _srgb_to_linear(rgb)
-    return rgb
+    if image.channels < 3:
+        rgb = np.repeat(px.reshape(h, w, image.channels)[..., :1], 3, axis=2).astype(np.float64)
+    return rgb, bool(not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"))
 
 
 #: Barycentric sample points per triangle of a face's UV fan: the centroid and six around it, all strictly
@@ -87,9 +158,10 @@ _BARY = np.array([[1, 1, 1], [4, 1, 1], [1, 4, 1], [1, 1, 4], [1, 3, 3], [3, 1, 
 _BARY /= _BARY.sum(axis=1, keepdims=True)
 
 
-def face_texture_means(texels, uv, loop_start, loop_total, polys):
-    """Mean texel colour (len(polys),3) over each polygon's UV area: 7 points per fan triangle,
-    weighted by the triangle's UV area, nearest texel, repeat wrapping (the Image Texture default)."""
+def face_texture_means(colour, uv, loop_start, loop_total, polys):
+    """Mean colour (len(polys),3) over each polygon's UV area: 7 points per fan triangle, weighted
+    by the triangle's UV area; colour(uv (m,2)) -> (m,3) reads the image as its node does
+    (core.outputs.shading.Texture.colour: mapping, interpolation, extension)."""
     n = loop_total[polys] - 2
     tri_poly = np.repeat(np.arange(len(polys)), n)
     k = np.arange(len(tri_poly)) - np.repeat(np.cumsum(n) - n, n) + 1
@@ -97,9 +169,7 @@ def face_texture_means(texels, uv, loop_start, loop_total, polys):
     a, b, c = uv[first], uv[first + k], uv[first + k + 1]
     w = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     pts = _BARY[None, :, :1] * a[:, None] + _BARY[None, :, 1:2] * b[:, None] + _BARY[None, :, 2:] * c[:, None]
-    h, wd = texels.shape[:2]
-    col = texels[(np.floor(pts[..., 1] * h).astype(np.int64) % h),
-                 (np.floor(pts[..., 0] * wd).astype(np.int64) % wd)].mean(axis=1)       # (T,3)
+    col = colour(pts.reshape(-1, 2)).reshape(len(pts), -1, 3).mean(axis=1)           # (T,3)
     w = np.where(w.sum() > 0, w, 1.0) + 1e-300
     num = np.stack([np.bincount(tri_poly, weights=col[:, j] * w, minlength=len(polys)) for j in range(3)], 1)
     return num / np.bincount(tri_poly, weights=w, minlength=len(polys))[:, None]

@@ -8,7 +8,7 @@ is passed twice instead (as is and reversed). Per mesh, the corners' world posit
 normals (Blender's corner normals: flat, smooth, sharp edges, custom normals) are kept for the
 final gather at the corners (core.outputs.corners).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import bpy
 import numpy as np
@@ -16,7 +16,8 @@ import numpy as np
 from ...core import Scene
 from ...core.outputs.corners import CornerMesh
 from ...core.scene.scene import PLANARITY_TOLERANCE
-from .materials import _image_texels, base_color_image, face_texture_means, image_mean, material_properties
+from ...core.outputs.shading import MeshTextures, Texture
+from .materials import _image_texels, base_color_texture, face_texture_means, image_mean, material_properties
 
 MAX_REFLECTANCE = 0.999
 #: Faces smaller than this fraction of their object's size squared are skipped as degenerate.
@@ -50,6 +51,7 @@ class MeshPart:
     corner_target: np.ndarray = None   # (L,3) centre of the loop triangle each corner is baked on
     corner_plane: np.ndarray = None    # (L,3) unit normal (either sign) of that triangle
     skipped: int = 0             # degenerate polygons left out
+    textures: MeshTextures = None  # image textures of its polygons (at the evaluated corners)
 
     def corner_mesh(self):
         """The core.outputs.corners.CornerMesh of this mesh's corners (the original mesh's when modifiers
@@ -61,7 +63,7 @@ class MeshPart:
                              for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
         return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
                           self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target,
-                          corner_face_normal=self.corner_plane)
+                          corner_face_normal=self.corner_plane, textures=self.textures)
 
 
 @dataclass
@@ -203,11 +205,12 @@ class _Builder:
         if mirrored:
             polys = [p[::-1] for p in polys]
         part.poly_reflectance, part.poly_emission = r_poly, e_obj[mats]
+        part.textures = mesh_textures(m.textures, m.texture_uv, m.uv, mats)
         part.poly_face = np.full(len(m.lstart), -1, dtype=np.int64)
         first = np.unique(gpoly, return_index=True)[1]          # a bent polygon's first triangle
         part.poly_face[gpoly[first]] = len(self.faces) + first
         if obj is not None and not m.matches:
-            part.original = _original_corners(obj, r_obj, e_obj)
+            part.original = _original_corners(obj, r_obj, e_obj, m)
         # the back side: the material seen from behind, where it differs (Backfacing mixes)
         rb_poly = np.where((rb_obj != r_obj).any(axis=1)[mats][:, None], rb_obj[mats], r_poly)
         self._append(m.co, polys, gpoly, mats[gpoly], r_poly, rb_poly, e_obj, eb_obj)
@@ -246,9 +249,10 @@ class _MeshData:
     matches: bool              # the evaluated mesh has the original's polygons and corners
     mat_props: list            # (reflectance, emission) per material slot, front
     back_props: list           # the same seen from behind
-    images: list               # Base Color image per slot, or None
-    uv: np.ndarray = None      # (L,2) active UV map, when an image needs it
-    texels: dict = None        # id(image) -> its texels
+    textures: list             # core Texture of the Base Color per slot, or None
+    texture_uv: list           # the UV map name each of them reads
+    uv: dict                   # UV map name -> (L,2), the maps the textures read
+    specs: list                # materials.TextureSpec per slot, or None
 
     @property
     def corner_pos(self):
@@ -267,17 +271,64 @@ def _read_mesh(obj, ob_eval, matrix, notes):
         slots = [s.material for s in ob_eval.material_slots]
         mat_props = [material_properties(m, notes) for m in slots] or [material_properties(None, notes)]
         back_props = [material_properties(m, notes, back=True) for m in slots] or mat_props
-        images = [base_color_image(m) for m in slots]
-        uv = texels = None
-        if any(images) and mesh.uv_layers.active is not None:
-            uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
-            mesh.uv_layers.active.data.foreach_get("uv", uv)
-            uv = uv.reshape(-1, 2)
-            texels = {id(im): _image_texels(im) for im in images if im is not None}
+        specs = [base_color_texture(m, notes) for m in slots]
+        textures, texture_uv, uv = _textures(specs, mesh, mat_props)
     finally:
         ob_eval.to_mesh_clear()
     return _MeshData(co, cvert, cedge, lstart, ltotal, mat_idx, sharp, cnormal, ctarget, cplane, matches, mat_props,
-                     back_props, images, uv, texels)
+                     back_props, textures, texture_uv, uv, specs)
+
+
+def _uv_name(mesh, spec):
+    """The name of the UV layer a TextureSpec reads on `mesh`, or None when the mesh lacks it."""
+    layers = mesh.uv_layers
+    if spec.uv_map:
+        return spec.uv_map if spec.uv_map in layers else None
+    render = next((layer for layer in layers if layer.active_render), None) or layers.active
+    return None if render is None else render.name
+
+
+def _read_uv(mesh, name):
+    uv = np.empty(2 * len(mesh.loops), dtype=np.float64)
+    mesh.uv_layers[name].data.foreach_get("uv", uv)
+    return uv.reshape(-1, 2)
+
+
+def _textures(specs, mesh, mat_props):
+    """(core Texture per slot or None, the UV map name each reads, {UV map name: (L,2)}) of a mesh's
+    slots' TextureSpecs: a texture's factor is the slot's reflectance over the image's mean colour."""
+    textures, names, uv, pixels = [None] * len(specs), [None] * len(specs), {}, {}
+    for k, spec in enumerate(specs):
+        name = None if spec is None else _uv_name(mesh, spec)
+        if name is None:
+            continue
+        if name not in uv:
+            uv[name] = _read_uv(mesh, name)
+        key = id(spec.image)
+        if key not in pixels:
+            pixels[key] = (_image_texels(spec.image), image_mean(spec.image))
+        (texels, srgb), mean = pixels[key]
+        rho = np.clip(mat_props[min(k, len(mat_props) - 1)][0], 0.0, MAX_REFLECTANCE)
+        scale = np.divide(rho, mean, out=np.zeros(3), where=mean > 0)
+        textures[k] = Texture(texels, scale, spec.transform, spec.interpolation, spec.extension, srgb=srgb)
+        names[k] = name
+    return textures, names, uv
+
+
+def mesh_textures(textures, names, uv, mats):
+    """core MeshTextures of a mesh's polygons (material slot index per polygon `mats`) from its
+    slots' Textures, the UV map each reads and the mesh's UV maps {name: (L,2)} (the evaluated
+    mesh's, or the original's for its own corners), or None when no polygon has a texture."""
+    used = [k for k, t in enumerate(textures) if t is not None and names[k] in uv and (mats == k).any()]
+    if not used:
+        return None
+    layers = sorted({names[k] for k in used})
+    poly_texture = np.full(len(mats), -1, dtype=np.int64)
+    per_slot = [None] * len(textures)
+    for k in used:
+        poly_texture[mats == k] = k
+        per_slot[k] = replace(textures[k], uv_layer=layers.index(names[k]))
+    return MeshTextures(np.stack([uv[n] for n in layers]), poly_texture, per_slot)
 
 
 def _surfaces(m, label, notes):
@@ -291,20 +342,17 @@ def _surfaces(m, label, notes):
     if any((r >= 1).any() for r, _ in m.mat_props):
         notes.add(f"reflectance of a material on '{label}' clipped to {MAX_REFLECTANCE}")
     r_poly = r_obj[mats]
-    if m.uv is not None:     # image textures on Base Color: their mean over each face's UV area
-        for k, image in enumerate(m.images):
-            sel = np.flatnonzero(mats == k) if image is not None else ()
-            if len(sel):
-                mean = image_mean(image)
-                scale = np.divide(r_obj[k], mean, out=np.zeros(3), where=mean > 0)
-                face = face_texture_means(m.texels[id(image)], m.uv, m.lstart, m.ltotal, sel)
-                r_poly[sel] = np.clip(face * scale, 0.0, MAX_REFLECTANCE)
-    elif any(m.images):
-        notes.add(f"'{label}' has an image texture but no UV map: the image's mean colour is used")
+    for k, texture in enumerate(m.textures):   # image textures on Base Color: their mean over each face's UV area
+        sel = np.flatnonzero(mats == k) if texture is not None else ()
+        if len(sel):
+            face = face_texture_means(texture.colour, m.uv[m.texture_uv[k]], m.lstart, m.ltotal, sel)
+            r_poly[sel] = np.clip(face * texture.scale, 0.0, MAX_REFLECTANCE)
+    if any(t is None and s is not None for t, s in zip(m.textures, m.specs)):
+        notes.add(f"'{label}' has an image texture but not the UV map it reads: the image's mean colour is used")
     return mats, r_obj, e_obj, rb_obj, eb_obj, r_poly
 
 
-def _original_corners(obj, r_obj, e_obj):
+def _original_corners(obj, r_obj, e_obj, m):
     """CornerMesh of an object's original mesh (world space) with its materials, for a mesh whose
     modifiers changed the topology: the attribute lives on these corners. They are free points at the
     original vertices until origins.map_corners places them on the evaluated surface."""
@@ -315,5 +363,7 @@ def _original_corners(obj, r_obj, e_obj):
     centroid = np.stack([np.bincount(poly_of, weights=pos[:, k], minlength=len(lstart)) for k in range(3)],
                         axis=1) / np.maximum(ltotal, 1)[:, None]
     mats = np.clip(mat_idx, 0, len(r_obj) - 1)
+    uv = {name: _read_uv(mesh, name) for name in set(m.texture_uv) - {None} if name in mesh.uv_layers}
     return CornerMesh(cvert, poly_of, pos, corner_normals(obj.matrix_world, mesh), centroid,
-                      np.full(len(lstart), -1, dtype=np.int64), r_obj[mats], e_obj[mats])
+                      np.full(len(lstart), -1, dtype=np.int64), r_obj[mats], e_obj[mats],
+                      textures=mesh_textures(m.textures, m.texture_uv, uv, mats))

@@ -32,6 +32,7 @@ Python changes to data push no undo step. Each evaluated mesh is checked against
 import numpy as np
 
 from ...core.outputs.corners import CornerMesh
+from ...core.outputs.shading import MeshTextures
 from .meshes import _mesh_arrays
 
 #: temporary attribute names (hidden: a leading dot), per vertex and per polygon
@@ -297,5 +298,18 @@ def _placed_corners(part, source, plane, faces_known):
         poly_reflectance=np.concatenate([part.poly_reflectance, orig.poly_reflectance]),
         poly_emission=np.concatenate([part.poly_emission, orig.poly_emission]),
         corner_target=np.where(ok[:, None], target, own_target),
-        corner_face_normal=np.where(ok[:, None], plane[s], orig.corner_normal))
+        corner_face_normal=np.where(ok[:, None], plane[s], orig.corner_normal),
+        textures=_placed_textures(part, orig))
     return mesh, np.where(ok, poly_of[s], -1)
+
+
+def _placed_textures(part, orig):
+    """MeshTextures of _placed_corners' mesh: the original corners' UVs, the evaluated polygons'
+    textures (material slots) then the original ones'."""
+    if orig.textures is None:
+        return None
+    mine = orig.textures
+    known = np.array([t is not None for t in mine.textures] + [False])
+    evaluated = np.full(part.n_polys, -1, dtype=np.int64) if part.textures is None else part.textures.poly_texture
+    evaluated = np.where(known[np.where(evaluated >= 0, np.minimum(evaluated, len(known) - 1), -1)], evaluated, -1)
+    return MeshTextures(mine.uv, np.concatenate([evaluated, mine.poly_texture]), mine.textures)

@@ -41,6 +41,9 @@ IMAGE_FORMAT = "{} Radiosity"
 ATLAS_NAME = "Radiosity Atlas"
 #: ID property marking images the add-on made
 IMAGE_TAG = "radiosity_lightmap"
+#: ID property of a baked image and of a baked mesh: what it holds, "RADIANCE" or "LIGHT"
+#: (scene.radiosity.contents; core.outputs.shading)
+CONTENTS_KEY = "radiosity_contents"
 #: accepted pixels per side (larger images are refused: the texels would need gigabytes)
 MIN_SIZE, MAX_SIZE = 8, 8192
 #: bytes the rasteriser and the gather keep per sub-sample (points, normals, polygon, flags, region

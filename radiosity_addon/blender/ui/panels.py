@@ -37,6 +37,7 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
         if rs.two_sided and obj is not None and obj.type == "MESH":
             col.prop(obj, "radiosity_side", text=f"Side of '{obj.name}'")
         col.prop(rs, "output")
+        col.prop(rs, "contents")
         if rs.output != "TEXTURE":
             col.prop(rs, "attribute_name")
         if rs.output != "COLOR_ATTRIBUTE":

@@ -97,6 +97,13 @@ class RadiositySettings(bpy.types.PropertyGroup):
          "missing)"),
         ("BOTH", "Both", "The colour attribute and the lightmap image")],
         default="COLOR_ATTRIBUTE")
+    contents: EnumProperty(name="Contents", default="RADIANCE", items=[
+        ("RADIANCE", "Radiance", "What Cycles shows: the light leaving each surface, its colour and textures "
+         "included (B/pi; Cycles' Diffuse bake with Color). For renders, viewers and engines that show the "
+         "baked values as they are (unlit)"),
+        ("LIGHT", "Light Only", "The light arriving, as a white surface would reflect it (irradiance/pi; Cycles' "
+         "Diffuse bake without Color), no emission. For engines that multiply a lightmap by the material's own "
+         "albedo (Unity, Unreal, Godot)")])
     lightmap_sizing: EnumProperty(name="Lightmap Size", default="FIXED", items=[
         ("FIXED", "Fixed", "Every image is Lightmap Size pixels per side"),
         ("DENSITY", "Texel Density", "Each image is sqrt(object area) x Texels per Metre pixels per side (an "

@@ -23,6 +23,7 @@ from ..scene.regions import regions
 from ..util import threads
 from ..util.arrays import row_ids
 from ..util.sampling import tangent_frames
+from .shading import shown
 
 PULL_EPS = 8.0
 #: a corner's point moves in its triangle's plane (CornerMesh.corner_face_normal) where moving in the
@@ -57,6 +58,8 @@ class CornerMesh:
                                           # each corner's point moves on: where moving in the tangent
                                           # plane would take it under that triangle (a concave smooth
                                           # surface), it moves in the triangle's plane instead
+    textures: object = None               # shading.MeshTextures of these corners, or None: where a
+                                          # polygon has one, its corners reflect the image's colour
 
 
 def gather_points(mesh, eps, flip=False, probe=None):
@@ -125,9 +128,11 @@ def _probe_codes(rays, points, normals, reach):
     return np.where(lost, -2, np.where((e >= 0) & (dist < np.repeat(reach, k)), 2 * e + s, -1)).reshape(-1, k)
 
 
-def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None, rays=None):
-    """(L,3) W/m^2 leaving each corner of `mesh` (CornerMesh) on its normal's side (the back with
-    flip=True), and (L,) bool: False where even the moved points lie inside objects.
+def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None, rays=None, contents="RADIANCE"):
+    """(L,3) W/m^2 each corner of `mesh` (CornerMesh) shows on its normal's side (the back with
+    flip=True; contents: shading.shown, "RADIANCE" the exitance, "LIGHT" the irradiance; a textured
+    polygon's corners reflect the image's colour at their UV), and (L,) bool: False where even the
+    moved points lie inside objects.
     target_error, rays: the gather's adaptive target and first-pass rays (Result.irradiance_at)."""
     if len(mesh.corner_vertex) == 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=bool)
@@ -152,14 +157,16 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
     n = -mesh.corner_normal if flip else mesh.corner_normal
     known = f >= 0
     side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
-    B = np.zeros_like(H)
-    B[known] = scene.side_emission(f[known], side[known]) + scene.side_reflectance(f[known], side[known]) * H[known]
+    emission, reflectance = np.zeros_like(H), np.zeros_like(H)
+    emission[known] = scene.side_emission(f[known], side[known])
+    reflectance[known] = scene.side_reflectance(f[known], side[known])
     if (~known).any():
         if mesh.poly_reflectance is None:
             raise InvalidScene("CornerMesh: polygons without a core face need poly_reflectance and poly_emission")
         p = mesh.corner_poly[~known]
-        B[~known] = mesh.poly_emission[p] + mesh.poly_reflectance[p] * H[~known]
-    return B, valid
+        emission[~known], reflectance[~known] = mesh.poly_emission[p], mesh.poly_reflectance[p]
+    texture = None if mesh.textures is None else mesh.textures.corner_reflectance(mesh.corner_poly)
+    return shown(contents, H, emission, reflectance, texture), valid
 
 
 def side_scores(result):

@@ -1,7 +1,8 @@
 """Lightmaps from texels (NumPy only, any thread): one object's image (texel_values), an object's
 covered texels for an atlas (object_texels) and the atlas shared by several objects (Atlas). Values
-are radiance B/pi, float32; every texel an island covers has its own value (one under an object or
-a contact reads the dark there, as in a Cycles texture bake); only texels no island covers are
+are radiance B/pi (contents "LIGHT": H/pi; core.outputs.shading), float32; every texel an island
+covers has its own value (one under an object or a contact reads the dark there, as in a Cycles
+texture bake); only texels no island covers are
 dilated from the covered ones, for margin_rings(margin) rings, the rest take the covered texels'
 mean (mip levels do not darken)."""
 from dataclasses import dataclass
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .sides import _side_faces
-from .texel_values import dilate, texel_radiosity
+from .texel_values import dilate, texel_radiosity, texture_attributes
 from .texels import rasterize, texel_inset
 
 
@@ -30,8 +31,9 @@ def margin_rings(margin):
     return max(4, 2 * int(margin) + 2)
 
 
-def _gather(result, extracted, lay, sides, samples, progress):
-    """Texels of one object's UV layout and their gathered B/pi ((H,W,3) float32, filled (H,W)).
+def _gather(result, extracted, lay, sides, samples, progress, contents="RADIANCE"):
+    """Texels of one object's UV layout and their gathered radiance ((H,W,3) float32, filled (H,W)):
+    B/pi, or H/pi for contents "LIGHT"; a polygon with a texture (part.textures) reflects its colour.
     Polygons shown from the back (sides 1) are rasterised with their corner normals reversed, so
     that every point texel_radiosity places on them (also the finer ones where regions meet) lies
     on that side."""
@@ -43,9 +45,11 @@ def _gather(result, extracted, lay, sides, samples, progress):
         back_faces, _ = _side_faces(extracted, part, 1)
         poly_face = np.where(sides == 1, back_faces, part.poly_face)
         normals = np.where((sides[corner_poly] == 1)[:, None], -np.asarray(normals), normals)
+    textures = getattr(part, "textures", None)
     tx = rasterize(lay.uv, part.corner_pos, normals, corner_poly, lay.triangles, lay.size, lay.size,
-                   samples=samples, inset=texel_inset(result.scene))
-    B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission)
+                   samples=samples, inset=texel_inset(result.scene), attributes=texture_attributes(textures))
+    B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission,
+                                contents, textures)
     return tx, B / np.pi, filled
 
 
@@ -54,23 +58,23 @@ def _stats(tx, filled):
     return dict(texels=len(tx), filled=n, overlaps=tx.overlaps, missing=int(len(tx) - n))
 
 
-def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None):
+def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE"):
     """(H,W,3) float32 radiance B/pi and stats of one object's lightmap (worker thread, NumPy only).
     sides: core.outputs.sides.chosen_sides() of its part: each texel shows the side its polygon's attribute
     shows. Texels outside the islands are dilated for margin_rings(margin) rings, then set to the
     mean of the filled ones (mip levels do not darken towards black)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
+    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress, contents)
     image, reached = dilate(B, filled, margin_rings(margin))
     if filled.any():
         image[~reached] = image[filled].mean(axis=0)
     return image.astype(np.float32), _stats(tx, filled)
 
 
-def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None):
+def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE"):
     """(Texels, (N,3) float32 radiance B/pi of its N covered texels, stats) of one object of an atlas
     (worker thread): the values texel_values() gives those texels in the object's own image (every
     covered texel has its own; margin is not used here: Atlas.image() dilates)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress)
+    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress, contents)
     i, j = tx.ij
     return tx, B[j, i].astype(np.float32), _stats(tx, filled)
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..discretize.patchset import face_side_means
 from .corners import corner_radiosity, side_scores
+from .shading import check_contents
 
 #: a side whose light reaches other objects (side_scores) for at most this share sees none of them
 SEES_NONE = 0.01
@@ -197,19 +198,22 @@ def _enclosed(result, extracted, part, side):
     return not (direct[faces[ok], fside[ok]] > 0).any()
 
 
-def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None):
-    """{side: (L,3) radiance B/pi per corner} for the sides baked (0; and 1 when two-sided).
-    NumPy only (runs in the worker thread). mode: "GATHER" or "PATCH". sides: chosen_sides(), if
+def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None,
+                  contents="RADIANCE"):
+    """{side: (L,3) radiance per corner} for the sides baked (0; and 1 when two-sided): B/pi, or with
+    contents "LIGHT" H/pi (core.outputs.shading). NumPy only (runs in the worker thread). mode:
+    "GATHER" or "PATCH" (patch means; textures show their face means there). sides: chosen_sides(), if
     known: a side that no polygon shows is gathered to UNSHOWN_TARGET with UNSHOWN_RAYS, or shows its patch values
     where it is an object's inside (_enclosed)."""
     out = {}
+    patch = result.irradiance if check_contents(contents) == "LIGHT" else result.radiosity
     baked = (0, 1) if extracted.two_sided else (0,)
     for k, side in enumerate(baked):
         sub = None
         if progress is not None:
             sub = lambda f, m, k=k: progress((k + f) / len(baked), m)
         if mode == "PATCH" and part.matches_original:      # (a changed topology is always gathered)
-            out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
+            out[side] = _patch_values(patch, result.patches, extracted, part, side, smooth_angle) / np.pi
             if sub is not None:
                 sub(1.0, "patch values")
             continue
@@ -219,12 +223,12 @@ def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, p
             mesh = type(mesh)(**{**mesh.__dict__, "poly_face": faces})
         unshown = sides is not None and not (np.asarray(sides) == side).any()
         if unshown and part.matches_original and _enclosed(result, extracted, part, side):
-            out[side] = _patch_values(result.radiosity, result.patches, extracted, part, side, smooth_angle) / np.pi
+            out[side] = _patch_values(patch, result.patches, extracted, part, side, smooth_angle) / np.pi
             if sub is not None:
                 sub(1.0, "patch values (inside)")
             continue
         B, _ = corner_radiosity(result, mesh, flip=side == 1, progress=sub,
                                 target_error=UNSHOWN_TARGET if unshown else None,
-                                rays=UNSHOWN_RAYS if unshown else None)
+                                rays=UNSHOWN_RAYS if unshown else None, contents=contents)
         out[side] = B / np.pi
     return out

@@ -23,6 +23,7 @@ from ..errors import InvalidScene, RadiosityWarning
 from ..progress import Progress
 from ..util import threads
 from ..util.sampling import tangent_frames
+from .shading import check_contents, shown
 from .texels import place_only, slices, texel_inset
 
 #: Sub-samples gathered per call of Result.radiosity_at (bounds the gather's temporaries).
@@ -168,9 +169,13 @@ def _box3(a):
     return r[:-2] + r[1:-1] + r[2:]
 
 
-def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=None, poly_emission=None):
-    """(image (H,W,3) float32 W/m^2, filled (H,W) bool): B leaving each covered texel on the side
-    its normals point to (Blender radiance: divide by pi), from Result.radiosity_at at every
+def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=None, poly_emission=None,
+                    contents="RADIANCE", textures=None):
+    """(image (H,W,3) float32 W/m^2, filled (H,W) bool): what each covered texel shows on the side
+    its normals point to (contents, core.outputs.shading: B, or "LIGHT" H; Blender radiance: divide
+    by pi; textures: the mesh's shading.MeshTextures, whose UV layers the texels were rasterised
+    with as attributes (texture_attributes): a textured polygon's sub-samples reflect the image's
+    colour there), from Result.irradiance_at at every
     sub-sample, reduced by resolve(): the mean over the texel, every part of it counted, as a
     Cycles texture bake filters it. Sub-samples under a contact read the pocket, those inside
     another object what the gather finds there (dark): no covered texel takes light from its
@@ -194,6 +199,9 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
         raise InvalidScene("texel_radiosity: polygons without a core face need poly_reflectance and poly_emission")
     if poly_reflectance is not None:
         poly_reflectance, poly_emission = (np.asarray(a, dtype=np.float64) for a in (poly_reflectance, poly_emission))
+    shade = _Shade(result, poly_face, poly_reflectance, poly_emission, check_contents(contents), textures)
+    if textures is not None and texels.attributes is None:
+        raise InvalidScene("texel_radiosity: textured texels need their UVs (rasterize(attributes=texture_attributes))")
     prog = Progress(progress)
     # 1. the region of every sub-sample, and where regions meet, their shares of each texel
     labels = np.empty(N * S, dtype=np.int8)
@@ -206,10 +214,9 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
     shares = np.zeros((0, LABELS))
     extra = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)))
     if rows.size and texels.mesh is not None:
-        shares, (er, el, ex, en, ep) = _fine_shares(result, texels, poly_face, rows, labels, prog.sub(0.01, 0.03))
+        shares, (er, el, ex, en, ep, ea) = _fine_shares(result, texels, poly_face, rows, labels, prog.sub(0.01, 0.03))
         if len(er):
-            extra = (er, el, _gather_values(result, ex, en, ep, poly_face, poly_reflectance, poly_emission,
-                                            prog.sub(0.03, 0.05)))
+            extra = (er, el, shade(ex, en, ep, ea, prog.sub(0.03, 0.05)))
     else:
         rows = rows[:0]
     # 2. the gather at every sub-sample, chunk by chunk
@@ -219,8 +226,7 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
     for c, sl in enumerate(chunks):
         sub = texels.select(sl)
         sp = prog.sub(0.05 + 0.95 * c / len(chunks), 0.05 + 0.95 * (c + 1) / len(chunks))
-        B = _gather_values(result, sub.points.reshape(-1, 3), sub.normals.reshape(-1, 3), sub.poly.ravel(), poly_face,
-                           poly_reflectance, poly_emission, sp)
+        B = shade(sub.points.reshape(-1, 3), sub.normals.reshape(-1, 3), sub.poly.ravel(), _texture_inputs(sub), sp)
         local = np.full((len(sub), LABELS), np.nan)                # the shares measured in this chunk
         lo, hi = np.searchsorted(rows, [sl.start, sl.stop])
         local[rows[lo:hi] - sl.start] = shares[lo:hi]
@@ -233,19 +239,52 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
     return image.reshape(H, W, 3), filled.reshape(H, W)
 
 
-def _gather_values(result, x, n, poly, poly_face, poly_reflectance, poly_emission, progress):
-    """(m,3) W/m^2 leaving points x (m,3) with normals n (m,3) on polygons poly (m,): radiosity_at
-    on their core faces, or for polygons without one the free gather and the polygon's material."""
-    f = poly_face[poly]
-    B = np.zeros((len(x), 3))
-    k = np.flatnonzero(f >= 0)
-    if k.size:
-        B[k] = result.radiosity_at(x[k], n[k], f[k], return_valid=True, progress=progress)[0]
-    k = np.flatnonzero(f < 0)
-    if k.size:
-        h = result.irradiance_at(x[k], n[k], None, return_valid=True, progress=progress)[0]
-        B[k] = poly_emission[poly[k]] + poly_reflectance[poly[k]] * h
-    return B
+def texture_attributes(textures):
+    """(L, 2K) per-corner attributes to rasterise a mesh with for its MeshTextures (K UV layers),
+    or None without textures."""
+    if textures is None:
+        return None
+    return np.concatenate(list(textures.uv), axis=1)
+
+
+def _texture_inputs(texels):
+    """(m, 4K) the sub-samples' texture UVs and their footprints (Texels.attributes, .footprint) side
+    by side, one row per sub-sample, or None."""
+    if texels.attributes is None:
+        return None
+    k = texels.attributes.shape[2]
+    return np.concatenate([texels.attributes.reshape(-1, k), texels.footprint.reshape(-1, k)], axis=1)
+
+
+class _Shade:
+    """shade(x, n, poly, tex, progress) -> (m,3) W/m^2 shown at points x (m,3) with normals n (m,3)
+    on polygons poly (m,) (tex (m,4K): their texture UVs and footprints, _texture_inputs, or None:
+    a textured polygon's points reflect the texture's mean over their footprint): the gather on their
+    core faces (Result.irradiance_at with the face: the side from the normal, its material), or for
+    polygons without one the free gather and the polygon's material; then shading.shown."""
+
+    def __init__(self, result, poly_face, poly_reflectance, poly_emission, contents, textures):
+        self.result, self.poly_face, self.contents, self.textures = result, poly_face, contents, textures
+        self.poly_reflectance, self.poly_emission = poly_reflectance, poly_emission
+
+    def __call__(self, x, n, poly, tex, progress):
+        result, scene = self.result, self.result.scene
+        f = self.poly_face[poly]
+        H, E, R = (np.zeros((len(x), 3)) for _ in range(3))
+        k = np.flatnonzero(f >= 0)
+        if k.size:
+            H[k] = result.irradiance_at(x[k], n[k], f[k], return_valid=True, progress=progress)[0]
+            side = (np.einsum("ij,ij->i", n[k], scene.face_normal[f[k]]) < 0).astype(np.int64)
+            E[k], R[k] = scene.side_emission(f[k], side), scene.side_reflectance(f[k], side)
+        k = np.flatnonzero(f < 0)
+        if k.size:
+            H[k] = result.irradiance_at(x[k], n[k], None, return_valid=True, progress=progress)[0]
+            E[k], R[k] = self.poly_emission[poly[k]], self.poly_reflectance[poly[k]]
+        point = None
+        if self.textures is not None and tex is not None:
+            uv, half = (a.reshape(len(x), -1, 2).transpose(1, 0, 2) for a in np.split(tex, 2, axis=1))
+            point = self.textures.reflectance(poly, uv, half)
+        return shown(self.contents, H, E, R, point)
 
 
 def _mixed(texels, labels):
@@ -268,7 +307,7 @@ def _mixed(texels, labels):
 def _fine_shares(result, texels, poly_face, rows, labels, progress):
     """For the texels `rows` (M,): (shares (M,LABELS) of their island area in each region, from
     the FINE points of each texel (NaN rows: none inside the island), extra): extra = (rows (E,),
-    labels (E,), points (E,3), normals (E,3), polygons (E,)), for each region that a texel's fine
+    labels (E,), points (E,3), normals (E,3), polygons (E,), attributes (E,k) or None), for each region that a texel's fine
     points find and none of its used sub-samples lies in, the fine point of it nearest their
     centroid (to be gathered)."""
     used = _used(texels)
@@ -296,9 +335,11 @@ def _fine_shares(result, texels, poly_face, rows, labels, progress):
             d2 = ((x[sel] - centre[inv]) ** 2).sum(axis=1)
             order = np.lexsort((d2, inv))
             pick = sel[order[np.searchsorted(inv[order], np.arange(len(key)))]]
-            found.append((rows[at[key // LABELS]], key % LABELS, x[pick], n[pick], p[pick]))
+            a = None if fine.attributes is None else np.concatenate([fine.attributes[q, s][pick],
+                                                                     fine.footprint[q, s][pick]], axis=1)
+            found.append((rows[at[key // LABELS]], key % LABELS, x[pick], n[pick], p[pick], a))
         progress(min(1.0, (at[-1] + 1) / len(rows)) if len(at) else 1.0, "texel regions")
     if not found:
         return shares, (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)),
-                        np.zeros(0, np.int64))
-    return shares, tuple(np.concatenate(z) for z in zip(*found))
+                        np.zeros(0, np.int64), None)
+    return shares, tuple(None if z[0] is None else np.concatenate(z) for z in zip(*found))

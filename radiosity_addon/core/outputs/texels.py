@@ -40,7 +40,11 @@ class Texels:
     texel is covered by two triangles at different 3-D locations (or facing opposite ways), i.e. by
     overlapping UV islands; the sub-sample then takes the lowest-numbered triangle. inset: metres
     sub-samples were kept off their triangle's edges. mesh: the rasterised mesh (rasterize's inputs),
-    from which texel_radiosity places finer points in texels that contacts or objects cut."""
+    from which texel_radiosity places finer points in texels that contacts or objects cut.
+    attributes (N,S,k) float64 or None: rasterize's per-corner attributes (e.g. a texture's UVs)
+    interpolated to the sub-samples as the points are; footprint (N,S,k): half the range each
+    attribute spans over its sub-sample's share of the texel (a square of 1/samples texels, through
+    the triangle's linear map: the box a texture is averaged over there)."""
     width: int
     height: int
     samples: int
@@ -53,6 +57,8 @@ class Texels:
     overlap: np.ndarray
     inset: float = 0.0
     mesh: object = None
+    attributes: np.ndarray = None
+    footprint: np.ndarray = None
 
     def __len__(self):
         return len(self.texel)
@@ -69,13 +75,15 @@ class Texels:
 
     def select(self, rows):
         """The Texels of rows (a slice or index array) of this one."""
-        per_texel = {"texel", "coverage", "points", "normals", "poly", "inside", "overlap"}
-        return Texels(**{f.name: getattr(self, f.name)[rows] if f.name in per_texel else getattr(self, f.name)
+        per_texel = {"texel", "coverage", "points", "normals", "poly", "inside", "overlap", "attributes", "footprint"}
+        return Texels(**{f.name: getattr(self, f.name)[rows]
+                         if f.name in per_texel and getattr(self, f.name) is not None else getattr(self, f.name)
                          for f in fields(self)})
 
 
 # ---------------------------------------------------------------------------------- rasterising
-def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, height, samples=2, inset=0.0):
+def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, height, samples=2, inset=0.0,
+              attributes=None):
     """Texels of an image width x height covered by the UV triangles of a mesh.
 
     Per face corner (L,): uv (L,2), corner_pos (L,3) world metres, corner_normal (L,3) shading
@@ -83,11 +91,19 @@ def rasterize(uv, corner_pos, corner_normal, corner_poly, triangles, width, heig
     index; triangles (T,3) corner indices (Blender's loop triangles). samples: sub-samples per texel
     along each axis. inset (m): sub-samples closer than this to an edge of their triangle are moved
     towards its centre (at most half way); texel_radiosity needs corners.PULL_EPS ray epsilons
-    (texel_inset(scene)) so points on creases and contact lines leave the other surface."""
+    (texel_inset(scene)) so points on creases and contact lines leave the other surface.
+    attributes: (L,k) per-corner values (e.g. a texture's UVs) interpolated linearly to every
+    sub-sample (Texels.attributes), or None."""
     uv, pos, nrm, cpoly, tris, W, H, n = _raster_inputs(uv, corner_pos, corner_normal, corner_poly, triangles,
                                                          width, height, samples)
     grid = (np.stack(np.meshgrid(np.arange(n), np.arange(n), indexing="ij"), -1).reshape(n * n, 2) + 0.5) / n
-    return _place(_Mesh(uv, pos, nrm, cpoly, tris, W, H), n, grid, inset)
+    mesh = _Mesh(uv, pos, nrm, cpoly, tris, W, H)
+    if attributes is not None:
+        attributes = np.asarray(attributes, dtype=np.float64).reshape(len(uv), -1)
+        if not np.isfinite(attributes).all():
+            raise InvalidScene("rasterize: attributes must be finite")
+        mesh.tri_attr = attributes[tris]
+    return _place(mesh, n, grid, inset)
 
 
 class _Mesh:
@@ -102,6 +118,7 @@ class _Mesh:
         tp = self.tri_pos
         self.geo = _unit(np.cross(tp[:, 1] - tp[:, 0], tp[:, 2] - tp[:, 0]))
         self.extent = float(np.ptp(pos, axis=0).max()) if len(pos) else 0.0
+        self.tri_attr = None                                               # (T,3,k) or None
 
 
 def _place(mesh, n, off, inset):
@@ -132,14 +149,16 @@ def _sample(mesh, n, off, inset, pt, pa, pf, texel, row, overlaps=False):
     # 2. each sub-sample's triangle: the lowest-numbered one containing it, else the nearest one
     win, inside, multi = _sample_triangles(edges, pt, pf, texel, row, off, W)
     # 3. points and normals of the sub-samples on their triangles (clamped ones: the nearest point)
-    points, normals = _sample_points(edges.P, mesh.tri_pos, mesh.tri_nrm, mesh.geo, win, inside, texel, off, W,
-                                     inset)
+    points, normals, attrs = _sample_points(edges.P, mesh.tri_pos, mesh.tri_nrm, mesh.geo, win, inside, texel,
+                                            off, W, inset, mesh.tri_attr)
+    footprint = None if attrs is None else _footprint(edges.P, mesh.tri_attr, win, len(off))
     poly = mesh.cpoly[mesh.tris[win, 0]].astype(np.int32)
     # 4. overlapping islands: sub-samples strictly inside two triangles at different 3-D points
     overlap = np.zeros(N, dtype=bool)
     if overlaps and multi.any():
         overlap = _overlapping(edges, mesh.tri_pos, mesh.geo, mesh.extent, pt, row, texel, win, multi, off, W)
-    return Texels(W, mesh.height, n, texel, coverage, points, normals, poly, inside, overlap, float(inset), mesh)
+    return Texels(W, mesh.height, n, texel, coverage, points, normals, poly, inside, overlap, float(inset), mesh,
+                  attrs, footprint)
 
 
 def _raster_inputs(uv, corner_pos, corner_normal, corner_poly, triangles, width, height, samples):
@@ -239,15 +258,17 @@ def _sample_triangles(edges, pt, pf, texel, row, off, W):
     return win, inside, (n_in > 1).reshape(N, S)
 
 
-def _sample_points(P, tri_pos, tri_nrm, geo, win, inside, texel, off, W, inset):
+def _sample_points(P, tri_pos, tri_nrm, geo, win, inside, texel, off, W, inset, tri_attr=None):
     """Points (N,S,3) and unit normals (N,S,3) float32 of the sub-samples on their triangles `win`:
-    the nearest point of the triangle for those outside it, pulled `inset` metres off its edges."""
+    the nearest point of the triangle for those outside it, pulled `inset` metres off its edges; and
+    the attributes tri_attr (T,3,k) interpolated there (N,S,k), or None."""
     N, S = win.shape
     if inset > 0:         # barycentric distance to the edge facing each corner, per metre
         twice = np.linalg.norm(np.cross(tri_pos[:, 1] - tri_pos[:, 0], tri_pos[:, 2] - tri_pos[:, 0]), axis=1)
         reach = np.linalg.norm(np.roll(tri_pos, -2, axis=1) - np.roll(tri_pos, -1, axis=1), axis=2)
         reach /= np.maximum(twice, 1e-300)[:, None]
     points, normals = np.zeros((N, S, 3)), np.zeros((N, S, 3), dtype=np.float32)
+    attrs = None if tri_attr is None else np.zeros((N, S, tri_attr.shape[2]))
     for sl in slices(N, SAMPLE_BATCH // S):
         w, out = win[sl].ravel(), np.flatnonzero(~inside[sl].ravel())
         q = (_origin(texel[sl], W)[:, None] + off).reshape(-1, 2)
@@ -257,10 +278,26 @@ def _sample_points(P, tri_pos, tri_nrm, geo, win, inside, texel, off, W, inset):
         if inset > 0:
             lam = _pull(lam, inset * reach[w])
         points[sl] = np.einsum("mk,mkc->mc", lam, tri_pos[w]).reshape(-1, S, 3)
+        if attrs is not None:
+            attrs[sl] = np.einsum("mk,mkc->mc", lam, tri_attr[w]).reshape(len(attrs[sl]), S, -1)
         nv = np.einsum("mk,mkc->mc", lam, tri_nrm[w])
         length = np.linalg.norm(nv, axis=1, keepdims=True)
         normals[sl] = np.where(length > 1e-12, nv / np.maximum(length, 1e-300), geo[w]).reshape(-1, S, 3)
-    return points, normals
+    return points, normals, attrs
+
+
+def _footprint(P, tri_attr, win, S):
+    """(N,S,k) half-ranges of the attributes tri_attr (T,3,k) over a square of 1/sqrt(S) texels
+    around each sub-sample, through its triangle win (N,S) (P: (T,3,2) UVs in texel units)."""
+    d = np.stack([P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]], axis=2)               # (T,2,2): columns dP1, dP2
+    det = d[:, 0, 0] * d[:, 1, 1] - d[:, 0, 1] * d[:, 1, 0]
+    ok = np.abs(det) > 1e-300
+    inv = np.zeros_like(d)
+    inv[ok] = np.linalg.inv(d[ok])
+    dA = np.stack([tri_attr[:, 1] - tri_attr[:, 0], tri_attr[:, 2] - tri_attr[:, 0]], axis=2)   # (T,k,2)
+    J = dA @ inv                                                                 # (T,k,2): d attr / d texel
+    half = 0.5 / np.sqrt(S)
+    return (half * np.abs(J).sum(axis=2))[win]
 
 
 def _overlapping(edges, tri_pos, geo, extent, pt, row, texel, win, multi, off, W):
