@@ -7,10 +7,11 @@ STAMP  := $(VENV)/.installed
 VENV42 := .venv42
 STAMP42 := $(VENV42)/.installed
 # Blender 4.2 LTS smoke suite: register, bake small scenes against closed forms, operator behaviour,
-# the previews and their undo, lightmaps, the extension zip installed in 4.2
+# the previews and their undo, lightmaps, the extension zip installed in 4.2, textures and light-only
+# bakes against Cycles, the baked light in materials and glTF
 SMOKE42 := tests/blender/test_register.py tests/blender/test_truth.py tests/blender/test_operator.py \
            tests/blender/test_preview.py tests/blender/test_lightmap.py tests/blender/test_atlas.py \
-           tests/blender/test_extension.py
+           tests/blender/test_extension.py tests/blender/test_textures.py tests/blender/test_apply_materials.py
 
 # Blender 5.2 LTS (bpy 5.2.3) needs Python 3.13: PYTHON313=/path/to/python3.13, or else the first of
 # these that runs and has venv: python3.13 on PATH, `pyenv which python3.13`, the newest

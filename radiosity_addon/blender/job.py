@@ -15,6 +15,7 @@ from ..core.transport.memory import check_memory
 from .extract import ExtractError, extract
 from .output import lightmap
 from .output.attributes import render_colour_name, set_render_colour, write_values
+from .output.materials import OBJECT_IMAGE_KEY
 from .output.preview import show_preview
 
 #: form factors that need one-sided faces (a two-sided bake then passes every face twice)
@@ -196,6 +197,8 @@ class Job:
         for part, name in self.render_colour:
             set_render_colour(part.obj.data, name)
         images, notes = self._write_images(context)
+        for lay in self.lightmaps:              # which image each object shows (apply_to_materials)
+            bpy.data.objects[lay.name][OBJECT_IMAGE_KEY] = lay.image
         self.warnings.extend(notes)
         self.detail_report = _detail_report(r, ex) if self.attribute else None
         if self.show_in_viewport:

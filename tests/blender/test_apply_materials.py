@@ -334,6 +334,22 @@ def test_panel_draws_the_buttons(addon):
     assert len(layout.labels) == 1
 
 
+def test_baking_again_after_apply_reads_the_materials_behind_the_group(addon):
+    """A bake of objects whose materials hold the baked light (a textured floor and a grey box)
+    reads their own shaders behind the group, not its emission: the same corner values and
+    lightmap texels as before apply, and no warning about a shader it does not understand."""
+    floor = floor_with_own_uv(2.0, 0.5)
+    box_object("Box", (-0.3, -0.3, 0.0), (0.3, 0.3, 0.5), (0.5, 0.4, 0.3))
+    point_lamp((0.2, 0.1, 2.0), 200.0)
+    _bake(addon, floor, output="BOTH")
+    values, texels = attribute(floor, "Radiosity"), image_pixels("Floor Radiosity")
+    assert _apply(floor) == {"FINISHED"}
+    _bake(addon, floor, output="BOTH")
+    assert "not understood" not in addon.last_summary + addon.last_error
+    np.testing.assert_array_equal(attribute(floor, "Radiosity"), values)
+    np.testing.assert_array_equal(image_pixels("Floor Radiosity"), texels)
+
+
 # --------------------------------------------------------------------------------------- glTF
 @pytest.fixture
 def gltf(addon):

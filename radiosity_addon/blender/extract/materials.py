@@ -16,6 +16,8 @@ import numpy as np
 from ...core.outputs.shading import srgb_to_linear
 from ..compat import node_tree
 
+#: ID property of the nodes apply_to_materials inserts (blender/output/materials.py MARK)
+BAKED_LIGHT_KEY = "radiosity_baked_light"
 #: Cycles' colour of a surface without a material.
 DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
 
@@ -67,7 +69,19 @@ def _surface_shader(mat):
     out = next((n for n in outs if n.is_active_output), outs[0] if outs else None)
     if out is None or not out.inputs["Surface"].is_linked:
         return None
-    return out.inputs["Surface"].links[0].from_node
+    node = out.inputs["Surface"].links[0].from_node
+    while _baked_light(node):          # apply_to_materials' group: the material's own shader behind it
+        shader = node.inputs.get("Shader")
+        if shader is None or not shader.is_linked:
+            return None
+        node = shader.links[0].from_node
+    return node
+
+
+def _baked_light(node):
+    """True for the node group bpy.ops.radiosity.apply_to_materials inserts before a material's
+    output (blender/output/materials.py): a bake reads the shader behind it."""
+    return node.type == "GROUP" and bool(node.get(BAKED_LIGHT_KEY))
 
 
 def base_color_texture(mat, notes=None):
@@ -196,6 +210,8 @@ def _shader(socket, notes, depth=0, back=False):
     if not socket.is_linked or depth > 16:
         return zero, zero
     node = socket.links[0].from_node
+    if _baked_light(node):
+        return _shader(node.inputs["Shader"], notes, depth + 1, back)
     inp = node.inputs
     if node.type == "BSDF_PRINCIPLED":
         rho = _socket_color(inp["Base Color"], notes)

@@ -43,12 +43,12 @@ from typing import NamedTuple
 import bpy
 
 from ..compat import NODE_TREES_ALWAYS, node_tree
-from ..extract.materials import DEFAULT_REFLECTANCE, material_properties
+from ..extract.materials import BAKED_LIGHT_KEY, DEFAULT_REFLECTANCE, material_properties
 from .lightmap import ATLAS_NAME, CONTENTS_KEY, IMAGE_TAG, UV_NAME, image_name
 
 GROUP_NAME = "Radiosity Baked Light"
 #: ID property on inserted nodes (True), edited materials and applied objects (JSON: how to restore)
-TAG = "radiosity_baked_light"
+TAG = BAKED_LIGHT_KEY
 #: ID property on materials apply() made: the original's name for a copy, "" for a new material
 COPY_TAG = "radiosity_baked_copy"
 #: ID property on meshes that got a material slot from apply() (the number of slots added)
