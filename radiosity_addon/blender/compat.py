@@ -4,11 +4,16 @@ Node trees: in 4.2 new materials and worlds have none and `use_nodes` says wheth
 rendered; from 5.0 every material and world has a node tree that is always rendered, and
 `Material.use_nodes` / `World.use_nodes` are deprecated (5.2 warns; they go away in 6.0). So
 `use_nodes` is read and written only before 5.0.
+
+A mesh without a material: Cycles 4.2 renders it with a Diffuse BSDF of 0.8, Cycles 5.0 and later
+with a default Principled BSDF of Base Color 0.8 (measured: diffuse reflectance 0.8 and 0.770).
 """
 import bpy
 
 #: Blender 5.0 and later: materials and worlds always render their node tree.
 NODE_TREES_ALWAYS = bpy.app.version >= (5, 0)
+#: Blender 5.0 and later: a mesh without a material renders as a default Principled BSDF
+DEFAULT_SURFACE_PRINCIPLED = bpy.app.version >= (5, 0)
 
 
 def node_tree(idblock):

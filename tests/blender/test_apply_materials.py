@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from radiosity_addon.blender.compat import NODE_TREES_ALWAYS
+from radiosity_addon.blender.extract.materials import principled_diffuse
 from radiosity_addon.blender.output import materials
 from radiosity_addon.blender.output.gltf import COPY_KEY, srgb_encode
 from radiosity_addon.blender.output.lightmap import UV_NAME
@@ -536,7 +537,8 @@ def _bilinear(texels, size):
 
 def _textured_albedo(floor):
     """The floor's material becomes a Principled BSDF, Metallic 0.5, Base Color a 2 x 2 float
-    checker (Closest) on UVMap; returns the (64,64,3) diffuse albedo the render pixels see."""
+    checker (Closest) on UVMap; returns the (64,64,3) diffuse albedo the render pixels see (times
+    the share of its specular coat leaves the diffuse lobe)."""
     checker = np.array([[[0.9, 0.2, 0.1], [0.1, 0.7, 0.3]], [[0.2, 0.3, 0.8], [0.6, 0.6, 0.6]]])
     image = bpy.data.images.new("Checker", 2, 2, float_buffer=True)
     image.colorspace_settings.name = "Linear Rec.709" if "Linear Rec.709" in [
@@ -552,7 +554,10 @@ def _textured_albedo(floor):
     bsdf.inputs["Metallic"].default_value = 0.5
     tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
     tree.links.new(bsdf.outputs[0], out.inputs["Surface"])
-    return 0.5 * np.repeat(np.repeat(checker, 32, axis=0), 32, axis=1)
+    inp = bsdf.inputs
+    share = principled_diffuse(inp["Roughness"].default_value, inp["IOR"].default_value,
+                               inp["Specular IOR Level"].default_value)
+    return 0.5 * share * np.repeat(np.repeat(checker, 32, axis=0), 32, axis=1)
 
 
 @pytest.mark.parametrize("engine, contents", [("CYCLES", "RADIANCE"), ("CYCLES", "LIGHT"),

@@ -42,8 +42,10 @@ assert bpy.ops.radiosity.bake() == {"FINISHED"}
 a = plane.data.color_attributes["Radiosity"]
 v = np.empty(len(a.data) * 4, dtype=np.float32)
 a.data.foreach_get("color", v)
-# no material: Cycles' default surface, reflectance 0.8
-assert np.allclose(v.reshape(-1, 4)[:, :3], 0.8 * 2.0 / math.pi, rtol=1e-5), v
+# no material: Cycles' default surface, from 5.0 on a Principled BSDF of Base Color 0.8 (roughness 0.5,
+# IOR 1.5) whose specular coat leaves 1 - 0.04 x 0.9346 to the diffuse lobe; in 4.2 a Diffuse BSDF of 0.8
+rho = 0.8 * (1 - 0.04 * 0.9346) if bpy.app.version >= (5, 0) else 0.8
+assert np.allclose(v.reshape(-1, 4)[:, :3], rho * 2.0 / math.pi, rtol=1e-5), v
 bpy.ops.preferences.addon_disable(module=module)
 assert not hasattr(bpy.types.Scene, "radiosity")
 print("EXTENSION OK", bpy.app.version_string, "embreex from", embreex.__file__, flush=True)

@@ -6,6 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
+from radiosity_addon.blender.extract.materials import principled_diffuse
 from radiosity_addon.blender.job import BakeError, Worker, prepare
 from radiosity_addon.blender.output.preview import ProgressPreview
 from radiosity_addon.core import Cancelled
@@ -201,7 +202,7 @@ def test_only_selected_meshes_are_written_but_all_cast_shadows(addon):
 
 
 def test_modifier_and_material_conversions(addon):
-    """Evaluated mesh (array modifier), Principled Base Color, image texture average, Emission."""
+    """Evaluated mesh (array modifier), Principled Base Color, image texture at the corners, Emission."""
     plane = grid("Plane", 1.0, 1)
     mat = new_material("principled")
     bsdf = mat.node_tree.nodes["Principled BSDF"]
@@ -221,8 +222,12 @@ def test_modifier_and_material_conversions(addon):
     _sun(2.0)
     select_only(plane)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    np.testing.assert_allclose(attribute(plane)[:, :3].mean(axis=0), np.array([0.3, 0.5, 0.7]) * 2 / math.pi,
-                               rtol=1e-5)
+    # every corner reads the texture at its UV (a texel border: Linear blends the two rows to their
+    # mean), times the share of the Principled BSDF's specular coat leaves (defaults: 0.963)
+    share = principled_diffuse(bsdf.inputs["Roughness"].default_value, bsdf.inputs["IOR"].default_value,
+                               bsdf.inputs["Specular IOR Level"].default_value)
+    np.testing.assert_allclose(attribute(plane)[:, :3].mean(axis=0),
+                               np.array([0.3, 0.5, 0.7]) * share * 2 / math.pi, rtol=1e-5)
 
 
 def test_undo_restores_the_mesh(addon):

@@ -211,3 +211,31 @@ def test_lamp_shade_alone_shows_its_outside(addon):
     assert "shown from the back" not in summary, summary
     _shows(shade, "front")
     assert np.abs(attribute(shade)[:, :3]).max() < 1e-6 < attribute(shade, "Radiosity_back")[:, 0].min()
+
+
+def test_a_corner_whose_normal_points_behind_its_face_is_baked_from_behind_as_cycles_does(addon):
+    """A closed cube in the sun and sky, two corners of its top face given custom normals that point
+    behind the face (normal . face normal < 0, as a smooth normal does on a sharp fold): Cycles
+    shades such a point from behind, inside the closed cube, and reads it black; so does the bake,
+    while the other corners of the top face read the lit outside as Cycles does."""
+    from tests.support.blender import cycles_diffuse_bake, grid, sun_and_sky
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(0, 0, 0.5))
+    cube = bpy.context.object
+    grid("Ground", 4.0, 3)
+    sun_and_sky((0.4, 0.2, 0.0), 3.0, 0.05, (0.3, 0.35, 0.4))
+    me = cube.data
+    top = next(p for p in me.polygons if p.normal.z > 0.9)
+    normals = [tuple(me.corner_normals[i].vector) for i in range(len(me.loops))]
+    tilted = list(top.loop_indices)[:2]
+    for i in tilted:
+        normals[i] = (0.995, 0.0, -0.1)                   # just behind the top face: dot with (0,0,1) < 0
+    me.normals_split_custom_set(normals)
+    addon.show_in_viewport = False
+    select_only(cube)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours = attribute(cube, "Radiosity_front")[:, :3]
+    ref = cycles_diffuse_bake(cube, samples=64)
+    lit = [i for i in top.loop_indices if i not in tilted]
+    assert (ref[tilted] < 1e-3).all() and (ours[tilted] < 1e-3).all()
+    np.testing.assert_allclose(ours[lit], ref[lit], rtol=0.05)
+    assert (ours[lit] > 0.3).all()

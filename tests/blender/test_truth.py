@@ -5,6 +5,7 @@ import bpy
 import numpy as np
 import pytest
 
+from radiosity_addon.blender.extract.materials import principled_diffuse
 from radiosity_addon.blender.compat import ensure_node_tree
 from tests.support.blender import (attribute, corner_positions, diffuse_material, emission_material, face_mean, grid,
                                    new_material, select_only)
@@ -174,10 +175,11 @@ def test_two_sided_choice_is_per_island(addon):
     np.testing.assert_array_equal(attribute(plane), front)      # but the island keeps its front
 
 
-def test_image_texture_is_averaged_over_each_face(addon):
-    """A 2 x 2 texel float image on Base Color over a 2 x 2 grid (UVs span the image): each quad's
-    reflectance is its own texel, not the image mean. Corners at the grid's outer corners belong to
-    one face only, so they read rho_texel * S / pi exactly."""
+def test_image_texture_is_read_at_each_corner(addon):
+    """A 2 x 2 texel float image on Base Color over a 2 x 2 grid (UVs span the image; Closest,
+    Extend): each quad's reflectance is its own texel, not the image mean, and the corners at the
+    grid's outer corners read their texel: rho_texel * S / pi exactly. (With Repeat, a corner at
+    u = 1 reads the wrapped column 0, as Cycles does.)"""
     texels = np.array([[[0.8, 0.1, 0.1], [0.1, 0.8, 0.1]],          # row v = 0: u = 0, u = 1
                        [[0.1, 0.1, 0.8], [0.6, 0.6, 0.6]]])         # row v = 1
     image = bpy.data.images.new("texels", 2, 2, float_buffer=True)
@@ -186,9 +188,12 @@ def test_image_texture_is_averaged_over_each_face(addon):
     tree = mat.node_tree
     bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
     bsdf.inputs["Metallic"].default_value = 0.0
+    # the diffuse lobe's share under the Principled BSDF's specular coat (defaults: 0.963)
+    share = principled_diffuse(bsdf.inputs["Roughness"].default_value, bsdf.inputs["IOR"].default_value,
+                               bsdf.inputs["Specular IOR Level"].default_value)
     tex = tree.nodes.new("ShaderNodeTexImage")
     tex.image = image
-    tex.interpolation = "Closest"
+    tex.interpolation, tex.extension = "Closest", "EXTEND"
     tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
     plane = grid("Plane", 2.0, 1, material=mat)
     S = 2.0
@@ -199,4 +204,4 @@ def test_image_texture_is_averaged_over_each_face(addon):
     for (x, y), (row, col) in {(-1, -1): (0, 0), (1, -1): (0, 1), (-1, 1): (1, 0), (1, 1): (1, 1)}.items():
         at = np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-6) & (np.abs(pos[:, 1] - y) < 1e-6))
         assert at.size == 1
-        np.testing.assert_allclose(L[at[0]], texels[row, col] * S / math.pi, rtol=1e-6)
+        np.testing.assert_allclose(L[at[0]], texels[row, col] * share * S / math.pi, rtol=1e-6)

@@ -14,12 +14,33 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...core.outputs.shading import srgb_to_linear
-from ..compat import node_tree
+from ..compat import DEFAULT_SURFACE_PRINCIPLED, node_tree
 
 #: ID property of the nodes apply_to_materials inserts (blender/output/materials.py MARK)
 BAKED_LIGHT_KEY = "radiosity_baked_light"
-#: Cycles' colour of a surface without a material.
-DEFAULT_REFLECTANCE = (0.8, 0.8, 0.8)
+#: Cycles' share of a Principled BSDF's light that its specular layer takes, at normal incidence
+#: (what a bake sees: its view is along the normal), over F0, against Roughness 0, 1/16, ... 1:
+#: measured in Cycles 5.0 (Diffuse bakes of a plane under a white sky; IOR 1.5, level 0.5; the
+#: same within 1% for IOR 1.33 to 3, independent of the light's direction and of Specular Tint)
+SPECULAR_ALBEDO = np.array([1.0, 1.0, 0.9999, 0.9992, 0.9973, 0.9926, 0.9828, 0.9647, 0.9346, 0.8897,
+                            0.8290, 0.7543, 0.6700, 0.5820, 0.4958, 0.4158, 0.3447])
+
+
+def principled_diffuse(roughness, ior, level=0.5):
+    """The share of a Principled BSDF's Base Color that reaches its diffuse lobe in Cycles (4.0+):
+    1 - F0 x SPECULAR_ALBEDO(roughness), F0 = ((ior - 1) / (ior + 1))^2 x 2 x Specular IOR Level
+    (the dielectric layer over the diffuse one takes the rest). IOR 1.5, roughness 0.5: 0.963."""
+    f0 = min(1.0, ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * max(level, 0.0)) if ior > 0 else 0.0
+    g = float(np.interp(np.clip(roughness, 0.0, 1.0), np.linspace(0.0, 1.0, len(SPECULAR_ALBEDO)), SPECULAR_ALBEDO))
+    return 1.0 - f0 * g
+
+
+#: the Base Color of Cycles' surface for meshes without a material (a default Principled BSDF)
+DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8)
+#: Cycles' diffuse reflectance of a surface without a material: that Principled BSDF's diffuse share
+#: (Blender 4.2: a Diffuse BSDF of 0.8; compat.DEFAULT_SURFACE_PRINCIPLED)
+DEFAULT_REFLECTANCE = tuple(c * (principled_diffuse(0.5, 1.5) if DEFAULT_SURFACE_PRINCIPLED else 1.0)
+                            for c in DEFAULT_BASE_COLOR)
 
 
 def image_mean(image):
@@ -216,6 +237,8 @@ def _shader(socket, notes, depth=0, back=False):
     if node.type == "BSDF_PRINCIPLED":
         rho = _socket_color(inp["Base Color"], notes)
         rho = rho * (1 - _socket_value(inp["Metallic"], notes)) * (1 - _socket_value(inp["Transmission Weight"], notes))
+        rho = rho * principled_diffuse(_socket_value(inp["Roughness"], notes), _socket_value(inp["IOR"], notes),
+                                       _socket_value(inp["Specular IOR Level"], notes))
         emit = _socket_color(inp["Emission Color"], notes) * _socket_value(inp["Emission Strength"], notes)
         return rho, emit
     if node.type == "BSDF_DIFFUSE":

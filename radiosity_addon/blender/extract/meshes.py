@@ -63,7 +63,8 @@ class MeshPart:
                              for k in range(3)], axis=1) / np.maximum(self.loop_total, 1)[:, None]
         return CornerMesh(self.corner_vert, poly_of, self.corner_pos, self.corner_normal, centroid,
                           self.poly_face, self.poly_reflectance, self.poly_emission, self.corner_target,
-                          corner_face_normal=self.corner_plane, textures=self.textures)
+                          corner_face_normal=self.corner_plane, textures=self.textures,
+                          corner_backfacing=backfacing(self.corner_normal, self.corner_plane))
 
 
 @dataclass
@@ -100,11 +101,13 @@ def _mesh_arrays(matrix, mesh):
     return co, corner_vert, corner_edge, loop_start, loop_total, material_index, sharp
 
 
-def _loop_triangle_centres(mesh, co):
-    """(L,3) centre and (L,3) unit normal (either sign) of the first of Blender's loop triangles
-    that holds each corner: a vertex colour bake evaluates a corner on that triangle, so the gather
-    leans towards its centre, in its plane where the shading normal's tangent plane would go under it
-    (CornerMesh.corner_face_normal)."""
+def _loop_triangle_centres(mesh, co, mirrored=False):
+    """(L,3) centre and (L,3) unit normal of the first of Blender's loop triangles that holds each
+    corner, oriented as Blender's face normals (world winding, reversed for a mirrored object): a
+    vertex colour bake evaluates a corner on that triangle, so the gather leans towards its centre,
+    in its plane where the shading normal's tangent plane would go under it
+    (CornerMesh.corner_face_normal), and a corner whose normal points behind it is baked from
+    behind (CornerMesh.corner_backfacing)."""
     mesh.calc_loop_triangles()
     tri = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
     mesh.loop_triangles.foreach_get("loops", tri)
@@ -115,12 +118,22 @@ def _loop_triangle_centres(mesh, co):
     centre = p.mean(axis=1)
     normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    if mirrored:
+        normal = -normal
     out, plane = np.zeros((len(mesh.loops), 3)), np.zeros((len(mesh.loops), 3))
     order = np.arange(len(tri))[::-1]             # the first triangle holding a loop wins
     for k in range(3):
         out[tri[order, k]] = centre[order]
         plane[tri[order, k]] = normal[order]
     return out, plane
+
+
+def backfacing(corner_normal, triangle_normal):
+    """(L,) bool: corners whose shading normal points behind the (oriented) normal of the triangle
+    they are baked on, which Cycles shades from behind; None without triangle normals."""
+    if corner_normal is None or triangle_normal is None:
+        return None
+    return np.einsum("ij,ij->i", corner_normal, triangle_normal) < 0
 
 
 def corner_normals(matrix, mesh):
@@ -265,7 +278,7 @@ def _read_mesh(obj, ob_eval, matrix, notes):
     try:
         co, cvert, cedge, lstart, ltotal, mat_idx, sharp = _mesh_arrays(matrix, mesh)
         cnormal = corner_normals(matrix, mesh)
-        ctarget, cplane = _loop_triangle_centres(mesh, co)
+        ctarget, cplane = _loop_triangle_centres(mesh, co, np.linalg.det(np.array(matrix)[:3, :3]) < 0)
         matches = obj is not None and (len(mesh.polygons) == len(obj.data.polygons)
                                        and len(mesh.loops) == len(obj.data.loops))
         slots = [s.material for s in ob_eval.material_slots]

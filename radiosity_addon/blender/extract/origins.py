@@ -190,6 +190,8 @@ def _read_map(part, depsgraph, names):
     finally:
         ob_eval.to_mesh_clear()
     plane = _triangle_planes(co, cvert, tris.reshape(-1, 3))
+    if np.linalg.det(np.array(obj.matrix_world)[:3, :3]) < 0:      # oriented as Blender's face normals
+        plane = -plane
     if vid is None or key is None or pid is None or pkey is None:
         return _nothing(obj.data) + (plane,)
     return _match(obj.data, tris, np.repeat(tri_poly, 3), cvert, (vid, key, pos), (pid, pkey)) + (plane,)
@@ -200,8 +202,8 @@ def _nothing(mesh):
 
 
 def _triangle_planes(co, cvert, tris):
-    """(L,3) unit normal (world space, either sign) of the first loop triangle holding each corner:
-    the triangle a corner is baked on, towards whose centre its gather point moves."""
+    """(L,3) unit normal (world space, by the world winding) of the first loop triangle holding each
+    corner: the triangle a corner is baked on, towards whose centre its gather point moves."""
     p = co[cvert[tris]]
     n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
@@ -299,7 +301,8 @@ def _placed_corners(part, source, plane, faces_known):
         poly_emission=np.concatenate([part.poly_emission, orig.poly_emission]),
         corner_target=np.where(ok[:, None], target, own_target),
         corner_face_normal=np.where(ok[:, None], plane[s], orig.corner_normal),
-        textures=_placed_textures(part, orig))
+        textures=_placed_textures(part, orig),
+        corner_backfacing=ok & (np.einsum("ij,ij->i", part.corner_normal[s], plane[s]) < 0))
     return mesh, np.where(ok, poly_of[s], -1)
 
 

@@ -13,7 +13,8 @@ baked output of the object: the lightmap (Image Texture, Linear, Extend, read th
 naming UV_NAME) or the colour attribute (Color Attribute node). Albedo:
 - contents RADIANCE (the bake's B/pi, albedo included): white, so the emission is the baked value;
 - contents LIGHT (irradiance/pi, what a white diffuse surface would show): the material's diffuse
-  albedo, the link into the Base Color (Principled BSDF, times (1 - Metallic)(1 - Transmission))
+  albedo, the link into the Base Color (Principled BSDF, times (1 - Metallic)(1 - Transmission) and
+  the share its specular layer leaves, extract.materials.principled_diffuse)
   or Color (Diffuse BSDF) of the shader on the output, or else the constant reflectance the bake
   itself used (extract.materials.material_properties).
 Every inserted node carries the ID property TAG; the material keeps (TAG, JSON) what its Surface
@@ -32,7 +33,7 @@ in the object's slot with link 'OBJECT', so the mesh and the other objects keep 
 does a material that renders no node tree (Blender 4.2 with nodes off: its copy gets a Principled
 BSDF of its viewport colour, metallic and roughness, what Cycles renders for it). An object without
 a material (no slot, or an empty slot) gets a new material (Principled BSDF of
-Cycles' default reflectance, 0.8) in an object-linked slot, a mesh without slots a slot (SLOT_TAG).
+Cycles' default Base Color, 0.8) in an object-linked slot, a mesh without slots a slot (SLOT_TAG).
 Objects keep (TAG, JSON) their slots' previous link and object material. Applying again first
 removes everything and applies to the objects applied before plus the selected ones.
 """
@@ -43,7 +44,7 @@ from typing import NamedTuple
 import bpy
 
 from ..compat import NODE_TREES_ALWAYS, node_tree
-from ..extract.materials import BAKED_LIGHT_KEY, DEFAULT_REFLECTANCE, material_properties
+from ..extract.materials import BAKED_LIGHT_KEY, DEFAULT_BASE_COLOR, material_properties, principled_diffuse
 from .lightmap import ATLAS_NAME, CONTENTS_KEY, IMAGE_TAG, UV_NAME, image_name
 
 GROUP_NAME = "Radiosity Baked Light"
@@ -164,8 +165,10 @@ def _albedo(mat):
         if colour.is_linked:
             scale = 1.0
             if shader.type == "BSDF_PRINCIPLED":
-                scale = (1 - shader.inputs["Metallic"].default_value) * \
-                        (1 - shader.inputs["Transmission Weight"].default_value)
+                inp = shader.inputs
+                scale = ((1 - inp["Metallic"].default_value) * (1 - inp["Transmission Weight"].default_value)
+                         * principled_diffuse(inp["Roughness"].default_value, inp["IOR"].default_value,
+                                              inp["Specular IOR Level"].default_value))
             return colour.links[0].from_socket, scale
     return None, tuple(float(c) for c in material_properties(mat, set())[0])
 
@@ -343,8 +346,8 @@ def _principled_tree(mat, colour, metallic=0.0, roughness=0.5):
 def _new_material(source):
     mat = bpy.data.materials.new(f"{GROUP_NAME} ({_label(source)})")
     mat[COPY_TAG] = ""
-    _principled_tree(mat, DEFAULT_REFLECTANCE)
-    mat.diffuse_color = (*DEFAULT_REFLECTANCE, 1.0)
+    _principled_tree(mat, DEFAULT_BASE_COLOR)
+    mat.diffuse_color = (*DEFAULT_BASE_COLOR, 1.0)
     return mat
 
 

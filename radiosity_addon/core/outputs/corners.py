@@ -14,7 +14,7 @@ reaches another connected region of the scene, the share that reaches anything, 
 reaches something after a second bounce as well (1 inside a closed shape, small under an open sky):
 what a viewer of that side can see, used to pick the side a one-value-per-corner output shows.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -60,13 +60,19 @@ class CornerMesh:
                                           # surface), it moves in the triangle's plane instead
     textures: object = None               # shading.MeshTextures of these corners, or None: where a
                                           # polygon has one, its corners reflect the image's colour
+    corner_backfacing: np.ndarray = None  # (L,) bool: the corner's shading normal points to the back
+                                          # of the triangle it is baked on, corner_face_normal (then
+                                          # oriented as the face's normal): Cycles shades such a point
+                                          # from behind, where only directions on that side of the
+                                          # triangle bring light; it is gathered there with the
+                                          # triangle's reversed normal
 
 
 def gather_points(mesh, eps, flip=False, probe=None):
     """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3)) of the unique
     gather points: corner -> keys[corner]; each point's polygon is the one of its corners whose
     centre is nearest; directions point from each gather point towards the centre of its faces
-    (for retries). flip: the back side (normals reversed).
+    (for retries). flip: the back side (normals reversed), one bool or (L,) bool per corner.
 
     Every corner has its own point, PULL_EPS ray epsilons into its own face (within the tangent
     plane; with mesh.corner_face_normal, in the triangle's plane where the tangent plane would take
@@ -74,7 +80,7 @@ def gather_points(mesh, eps, flip=False, probe=None):
     unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
     each point hit) tells them apart: at a contact line a floor corner under the box and one
     beside it see different things, as the corners of a Cycles bake do."""
-    n = -mesh.corner_normal if flip else mesh.corner_normal
+    n = np.where(np.asarray(flip, dtype=bool).reshape(-1, 1), -mesh.corner_normal, mesh.corner_normal)
     pos = mesh.corner_pos
     target = mesh.poly_centroid[mesh.corner_poly] if mesh.corner_target is None else mesh.corner_target
     toward = target - pos
@@ -130,13 +136,19 @@ def _probe_codes(rays, points, normals, reach):
 
 def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None, rays=None, contents="RADIANCE"):
     """(L,3) W/m^2 each corner of `mesh` (CornerMesh) shows on its normal's side (the back with
-    flip=True; contents: shading.shown, "RADIANCE" the exitance, "LIGHT" the irradiance; a textured
+    flip=True; a backfacing corner, CornerMesh.corner_backfacing, the other way round with its
+    triangle's normal, as Cycles shades a point whose normal points behind its triangle; contents:
+    shading.shown, "RADIANCE" the exitance, "LIGHT" the irradiance; a textured
     polygon's corners reflect the image's colour at their UV), and (L,) bool: False where even the
     moved points lie inside objects.
     target_error, rays: the gather's adaptive target and first-pass rays (Result.irradiance_at)."""
     if len(mesh.corner_vertex) == 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=bool)
     tracer = result.gatherer().rays
+    if mesh.corner_backfacing is not None and np.any(mesh.corner_backfacing):
+        back = np.asarray(mesh.corner_backfacing, dtype=bool)
+        mesh = replace(mesh, corner_normal=np.where(back[:, None], mesh.corner_face_normal, mesh.corner_normal))
+        flip = back ^ bool(flip)
     key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
                                             lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
     f = mesh.poly_face[poly]
@@ -154,7 +166,7 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
     H, valid = H[key], valid[key]
     scene = result.scene
     f = mesh.poly_face[mesh.corner_poly]
-    n = -mesh.corner_normal if flip else mesh.corner_normal
+    n = np.where(np.asarray(flip, dtype=bool).reshape(-1, 1), -mesh.corner_normal, mesh.corner_normal)
     known = f >= 0
     side = (np.einsum("ij,ij->i", n, scene.face_normal[np.maximum(f, 0)]) < 0).astype(np.int64)
     emission, reflectance = np.zeros_like(H), np.zeros_like(H)
