@@ -456,6 +456,37 @@ def test_gltf_export_carries_the_lightmap(gltf, tmp_path, contents, fmt):
     assert node.image == image and not any(COPY_KEY in i for i in bpy.data.images)
 
 
+def test_gltf_export_shows_every_baked_object_with_its_own_lightmap(gltf, tmp_path):
+    """Three objects of one scene: two planes sharing a material, each baked into its own lightmap,
+    and a box baked into the colour attribute. The export holds one unlit material per lightmap, each
+    with its object's lightmap (sRGB copy) on the object's RadiosityLightmap texture coordinate set,
+    and the box's COLOR_0."""
+    grey = diffuse_material("grey", (0.5, 0.5, 0.5))
+    a = grid("A", 1.0, 1, location=(-0.7, 0, 0), material=grey)
+    b = grid("B", 1.0, 1, location=(0.7, 0, 0), material=grey)
+    box = box_object("Box", (-0.2, -0.2, 0.0), (0.2, 0.2, 0.4), (0.6, 0.6, 0.6))
+    point_lamp((0.3, -0.2, 1.5), 150.0)
+    _bake(gltf, a, b)
+    _bake(gltf, box, output="COLOR_ATTRIBUTE")
+    assert _apply(a, b, box) == {"FINISHED"}
+    path = str(tmp_path / "scene.glb")
+    assert bpy.ops.export_scene.gltf(filepath=path, export_format="GLB") == {"FINISHED"}
+    js, binary = _read_gltf(path)
+    meshes = {node["name"]: js["meshes"][node["mesh"]] for node in js["nodes"] if "mesh" in node}
+    assert set(meshes) == {"A", "B", "Box"}
+    for name in ("A", "B"):
+        (prim,) = meshes[name]["primitives"]
+        mat = js["materials"][prim["material"]]
+        assert "KHR_materials_unlit" in mat["extensions"]
+        tex = mat["pbrMetallicRoughness"]["baseColorTexture"]
+        assert js["images"][js["textures"][tex["index"]]["source"]]["name"] == f"{name} Radiosity (sRGB)"
+        layers = list(bpy.data.objects[name].data.uv_layers.keys())
+        assert f"TEXCOORD_{tex['texCoord']}" in prim["attributes"] and tex["texCoord"] == layers.index(UV_NAME)
+    (prim,) = meshes["Box"]["primitives"]
+    assert "COLOR_0" in prim["attributes"]
+    assert "KHR_materials_unlit" in js["materials"][prim["material"]]["extensions"]
+
+
 def test_gltf_export_carries_the_colour_attribute(gltf, tmp_path):
     """Colour attribute output: the material is unlit without texture and the primitive's COLOR_0
     holds the attribute's values (float, as baked) at every corner's position."""
