@@ -181,9 +181,9 @@ def _image_texels(image):
     w, h = image.size
     px = np.empty(w * h * image.channels, dtype=np.float32)
     image.pixels.foreach_get(px)
-    rgb = px.reshape(h, w, image.channels)[..., :3].astype(np.float64)
+    rgb = px.reshape(h, w, image.channels)[..., :3].astype(np.float32)
     if image.channels < 3:
-        rgb = np.repeat(px.reshape(h, w, image.channels)[..., :1], 3, axis=2).astype(np.float64)
+        rgb = np.repeat(px.reshape(h, w, image.channels)[..., :1], 3, axis=2).astype(np.float32)
     return rgb, bool(not image.is_float and image.colorspace_settings.name.lower().startswith("srgb"))
 
 

@@ -46,9 +46,11 @@ class Texture:
     extension: str = "REPEAT"
     uv_layer: int = 0
     srgb: bool = False
+    #: the summed-area table, computed once and shared by the copies dataclasses.replace makes
+    _shared: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
-        self.texels = np.asarray(self.texels, dtype=np.float64)
+        self.texels = np.asarray(self.texels, dtype=np.float32)     # (a 4k image: 200 MB as float32)
         if self.texels.ndim != 3 or self.texels.shape[2] < 3 or min(self.texels.shape[:2]) < 1:
             raise InvalidScene("Texture.texels must be an (H,W,3) array")
         self.texels = self.texels[..., :3]
@@ -151,12 +153,13 @@ class Texture:
 
     def _sat(self):
         """(H+1, W+1, 3) summed-area table of the linear texels (cached)."""
-        sat = getattr(self, "_sat_cache", None)
+        sat = self._shared.get("sat")
         if sat is None:
-            lin = srgb_to_linear(self.texels) if self.srgb else self.texels
-            sat = np.zeros((lin.shape[0] + 1, lin.shape[1] + 1, 3))
-            sat[1:, 1:] = lin.cumsum(axis=0).cumsum(axis=1)
-            self._sat_cache = sat
+            sat = np.zeros((self.texels.shape[0] + 1, self.texels.shape[1] + 1, 3))
+            sat[1:, 1:] = srgb_to_linear(self.texels) if self.srgb else self.texels
+            np.cumsum(sat, axis=0, out=sat)
+            np.cumsum(sat, axis=1, out=sat)
+            self._shared["sat"] = sat
         return sat
 
     def reflectance(self, uv, half=None):
