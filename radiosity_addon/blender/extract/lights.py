@@ -6,8 +6,6 @@ world's Background), an area light's polygon.
   disc facing each point, as Cycles); sun strength S W/m^2 -> SunLight(S*colour, angle)
   travelling along the lamp's -Z; area light of power P and area A -> AreaLight(exitance P/A*colour)
   ("Normalize" on; off: P*colour); world Background colour*strength -> Sky(radiance).
-  Lamps with a size are opaque (the lights' `opaque`): Cycles' sphere and area lights absorb the
-  light that reaches them.
   Every light power is multiplied by 2^exposure and by the blackbody colour when "Temperature" is on.
 """
 import math
@@ -63,8 +61,8 @@ def convert_light(obj, notes):
                 notes.add(f"spot light '{obj.name}': the square cone is treated as round")
             direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
             return PointLight(pos, power, spot_direction=direction, spot_angle=light.spot_size,
-                              spot_blend=light.spot_blend, radius=radius, sphere=sphere, opaque=True)
-        return PointLight(pos, power, radius=radius, sphere=sphere, opaque=True)
+                              spot_blend=light.spot_blend, radius=radius, sphere=sphere)
+        return PointLight(pos, power, radius=radius, sphere=sphere)
     if light.type == "SUN":
         direction = np.array((m.to_3x3() @ Vector((0, 0, -1))).normalized())
         return SunLight(direction, power, angle=float(light.angle))
@@ -77,7 +75,7 @@ def convert_light(obj, notes):
         if light.spread < math.pi - 1e-3:
             notes.add(f"area light '{obj.name}': spread is ignored (full 180 degrees)")
         exitance = power / area if getattr(light, "normalize", True) else power
-        return AreaLight(corners, exitance, opaque=True)
+        return AreaLight(corners, exitance)
     return None
 
 

@@ -60,8 +60,7 @@ def _length(value, name, light):
 class PointLight:
     """Point or spot light. spot_angle: full cone angle in radians (None = omnidirectional);
     spot_blend in [0,1] softens the cone edge as Blender's Spot Blend does; radius in metres;
-    sphere: a sphere (True) or a disc facing each receiver (False) when radius > 0. opaque: the
-    sphere of `radius` absorbs the light that reaches it (as Cycles' lamps do; rays.element_rays)."""
+    sphere: a sphere (True) or a disc facing each receiver (False) when radius > 0."""
     position: np.ndarray
     power: np.ndarray
     spot_direction: np.ndarray = None
@@ -69,7 +68,6 @@ class PointLight:
     spot_blend: float = 0.0
     radius: float = 0.0
     sphere: bool = True
-    opaque: bool = False
 
     def __post_init__(self):
         self.position = _vec(self.position, "position", "PointLight")
@@ -119,12 +117,9 @@ class SunLight:
 
 @dataclass
 class AreaLight:
-    """Planar convex polygon light (k,3) emitting `exitance` W/m^2 from its CCW (front) side.
-    opaque: the polygon's front absorbs the light that reaches it (as Cycles' area lights do; their
-    back lets light through)."""
+    """Planar convex polygon light (k,3) emitting `exitance` W/m^2 from its CCW (front) side."""
     corners: np.ndarray
     exitance: np.ndarray
-    opaque: bool = False
     normal: np.ndarray = field(init=False)
     area: float = field(init=False)
 

@@ -15,13 +15,6 @@ through it (in a furnace the bottom patches of a cylinder lying on the floor rea
 the floor beside a lying torus 1.3%). A form-factor ray that still escapes or is lost is checked
 along its start path (crossed()): at a crease it may have started behind the other surface.
 
-Opaque lights (PointLight.opaque with a radius: its sphere; AreaLight.opaque: the emitting side of
-its polygon) are black to the rays that first_hit traces, as Cycles' lamps are: such a ray ends
-there, lost (it brings nothing), at the light's distance. (A closed 2 m room reads 7.4% darker in
-Cycles with a 0.2 m lamp 0.3 m under its ceiling than with a point lamp, 5% with a 0.8 m area
-light; a black quad behind an area light darkens it further: the light's back lets light through.)
-Shadow rays (visible, unblocked) pass through them.
-
 A one-sided face may be modelled back to back with a copy of itself (same corners, reversed): a
 sheet with two sides. The two copies are hit at the same distance, so a ray would reach either at
 random, often the back of the wrong one; a ray that reaches the back of such a face is given to the
@@ -32,7 +25,6 @@ from typing import NamedTuple
 import numpy as np
 
 from ..util.arrays import dot, row_ids
-from ..light.sources import AreaLight, PointLight
 from .backends import make_tracer
 
 #: a wedge point's lift, as a share of the distance to the surface over it (see lift())
@@ -67,9 +59,6 @@ class ElementRays:
         self.eps = scene.ray_epsilon
         self.elements = elements
         self.face_twin = twins(scene)
-        lights = [light for light in getattr(scene, "lights", ()) if getattr(light, "opaque", False)]
-        self.lamps = [light for light in lights if isinstance(light, AreaLight)
-                      or (isinstance(light, PointLight) and light.radius > 0)]
 
     @property
     def rays_cast(self):
@@ -156,14 +145,6 @@ class ElementRays:
                 e[k] = element_at(self.elements, origins[k] + t[k, None] * directions[k], twin)
                 side[k] = 0
                 lost[k] = False
-        for lamp in self.lamps:                    # opaque lights absorb what reaches them first
-            if isinstance(lamp, AreaLight):
-                ts = _polygon_hit(origins, directions, lamp.corners, lamp.normal)
-            else:
-                ts = _sphere_hit(origins, directions, lamp.position, lamp.radius)
-            k = np.flatnonzero(ts < t)
-            if k.size:
-                e[k], side[k], t[k], lost[k] = -1, 0, ts[k], True
         return Hit(e, side, t, lost)
 
     def visible(self, origins, targets):
@@ -194,31 +175,6 @@ class ElementRays:
         if far.any():
             out[far] = ~self.tracer.occluded(origins[far] + self.eps * directions[far], directions[far], reach[far])
         return out
-
-
-def _sphere_hit(origins, directions, centre, radius):
-    """(N,) distance along unit directions (N,3) from origins (N,3) to where each ray enters the
-    sphere, inf where it misses (or starts inside it)."""
-    oc = origins - centre
-    b = dot(directions, oc)
-    c = dot(oc, oc) - radius * radius
-    disc = b * b - c
-    t = -b - np.sqrt(np.maximum(disc, 0.0))
-    return np.where((c > 0) & (disc >= 0) & (t > 0), t, np.inf)
-
-
-def _polygon_hit(origins, directions, corners, normal):
-    """(N,) distance along unit directions (N,3) from origins (N,3) to the front of a convex planar
-    polygon (k,3) with unit normal `normal` (its corners counter-clockwise about it), inf where a
-    ray misses it or reaches its back."""
-    den = dot(directions, np.broadcast_to(normal, directions.shape))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = ((corners[0] - origins) @ normal) / den
-    ok = np.isfinite(t) & (t > 0) & (den < 0)             # the front only: the back lets light through
-    p = origins + np.where(ok, t, 0.0)[:, None] * directions
-    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
-        ok &= (np.cross(b - a, p - a) @ normal) >= 0
-    return np.where(ok, t, np.inf)
 
 
 def twins(scene):
