@@ -5,8 +5,9 @@
 COMBINED bake (exitant radiance B / pi in W m^-2 sr^-1, emission included, linear RGB) into a CORNER
 FLOAT_COLOR attribute (bake target VERTEX_COLORS): Cycles evaluates each face corner at its vertex
 with the corner's shading normal (flat faces: the face normal; smooth: the interpolated vertex
-normal; sharp edges split it). Settings: CPU, max and diffuse bounces 128 (glossy, transmission,
-volume, transparent 0), clamping off, no denoising, caustics off, light tree on, adaptive sampling on
+normal; sharp edges split it). Settings: CPU, max, diffuse and transparent bounces 128 (glossy,
+transmission, volume 0; a ray through a lamp is a transparent bounce: references baked before
+2026-12-22 used 0, so their lamps absorbed, see docs/bench/corpus.md), clamping off, no denoising, caustics off, light tree on, adaptive sampling on
 or off with the given threshold, `seed`, `samples`. Only the named objects are selected, and the view
 layer's material override (the add-on's preview) is removed during the bake and put back afterwards.
 """
@@ -37,7 +38,9 @@ def configure(samples, seed=0, adaptive=False, threshold=0.01, min_samples=0):
     cy.glossy_bounces = 0
     cy.transmission_bounces = 0
     cy.volume_bounces = 0
-    cy.transparent_max_bounces = 0
+    # a ray through a lamp (point, spot, area) counts as a transparent bounce: with 0 Cycles' lamps
+    # absorb the light that reaches them (a closed room reads up to 13% darker); Blender's default is 8
+    cy.transparent_max_bounces = 128
     cy.sample_clamp_direct = 0.0
     cy.sample_clamp_indirect = 0.0
     cy.caustics_reflective = False

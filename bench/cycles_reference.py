@@ -119,7 +119,7 @@ class CyclesCornell:
         cy.glossy_bounces = 0
         cy.transmission_bounces = 0
         cy.volume_bounces = 0
-        cy.transparent_max_bounces = 0
+        cy.transparent_max_bounces = 128      # lamps let light through (see cycles_bake.configure)
         cy.sample_clamp_direct = 0.0
         cy.sample_clamp_indirect = 0.0
         cy.caustics_reflective = False

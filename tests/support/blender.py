@@ -179,7 +179,8 @@ def cycles_diffuse_bake(obj, samples=64, seed=0, name="CyclesDiffuse", colour=Tr
     c.use_adaptive_sampling = False
     c.use_denoising = False
     c.max_bounces = c.diffuse_bounces = 128
-    c.glossy_bounces = c.transmission_bounces = c.volume_bounces = c.transparent_max_bounces = 0
+    c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 0
+    c.transparent_max_bounces = 128     # a ray through a lamp is a transparent bounce: 0 makes lamps absorb
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
     c.caustics_reflective = c.caustics_refractive = False
     colours = obj.data.color_attributes
