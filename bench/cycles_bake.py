@@ -6,8 +6,8 @@ COMBINED bake (exitant radiance B / pi in W m^-2 sr^-1, emission included, linea
 FLOAT_COLOR attribute (bake target VERTEX_COLORS): Cycles evaluates each face corner at its vertex
 with the corner's shading normal (flat faces: the face normal; smooth: the interpolated vertex
 normal; sharp edges split it). Settings: CPU, max, diffuse and transparent bounces 128 (glossy,
-transmission, volume 0; a ray through a lamp is a transparent bounce: references baked before
-2026-12-22 used 0, so their lamps absorbed, see docs/bench/corpus.md), clamping off, no denoising, caustics off, light tree on, adaptive sampling on
+transmission, volume 0; a ray through a lamp is a transparent bounce, and with 0 the lamps would
+absorb the light reaching them, see docs/bench/corpus.md), clamping off, no denoising, caustics off, light tree on, adaptive sampling on
 or off with the given threshold, `seed`, `samples`. Only the named objects are selected, and the view
 layer's material override (the add-on's preview) is removed during the bake and put back afterwards.
 """

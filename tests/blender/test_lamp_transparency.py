@@ -2,8 +2,8 @@
 the add-on: a closed 2 m room (reflectance 0.7, normals inward) lit by a point lamp of radius 0.2 m
 0.3 m under the ceiling, or by a 1.4 m area light 0.1 m under it (where it matters most: much of
 the light between the ceiling and the room passes through the lamp), against Cycles' Diffuse bake
-with transparent bounces 128. (With 0, as the references baked before 2026-12-22 were, a ray
-through a lamp ends there and the room reads 12-15% darker.)"""
+with transparent bounces 128. (With 0 a ray through a lamp ends there and the room reads 12-15%
+darker.)"""
 import bpy
 import pytest
 

@@ -16,7 +16,7 @@ import numpy as np
 from ...core.outputs.shading import srgb_to_linear
 from ..compat import DEFAULT_SURFACE_PRINCIPLED, node_tree
 
-#: ID property of the nodes apply_to_materials inserts (blender/output/materials.py MARK)
+#: ID property of the nodes apply_to_materials inserts (blender/output/materials.py TAG)
 BAKED_LIGHT_KEY = "radiosity_baked_light"
 #: Cycles' share of a Principled BSDF's light that its specular layer takes, at normal incidence
 #: (what a bake sees: its view is along the normal), over F0, against Roughness 0, 1/16, ... 1:

@@ -16,8 +16,8 @@ import numpy as np
 from ...core import Scene
 from ...core.outputs.corners import CornerMesh
 from ...core.scene.scene import PLANARITY_TOLERANCE
-from ...core.outputs.shading import MeshTextures, Texture
-from .materials import _image_texels, base_color_texture, face_texture_means, image_mean, material_properties
+from ...core.outputs.shading import MeshTextures, Texture, srgb_to_linear
+from .materials import _image_texels, base_color_texture, face_texture_means, material_properties
 
 MAX_REFLECTANCE = 0.999
 #: Faces smaller than this fraction of their object's size squared are skipped as degenerate.
@@ -49,7 +49,7 @@ class MeshPart:
                                        # original vertex (origins.map_corners)
     original_exact: np.ndarray = None  # (L_original,) bool: found through an exact vertex copy
     corner_target: np.ndarray = None   # (L,3) centre of the loop triangle each corner is baked on
-    corner_plane: np.ndarray = None    # (L,3) unit normal (either sign) of that triangle
+    corner_plane: np.ndarray = None    # (L,3) unit normal of that triangle, oriented as Blender's face normal
     skipped: int = 0             # degenerate polygons left out
     textures: MeshTextures = None  # image textures of its polygons (at the evaluated corners)
 
@@ -192,10 +192,11 @@ class _Builder:
         self.rho_back, self.emit_back = [], []
         self.n_verts = self.n_polys = 0
         self.one_sided_area = 0.0
+        self.images = {}          # image name -> its texels, read once (_textures)
 
     def add(self, obj, label, ob_eval, matrix):
         """obj: the original object to write later (None for an instance, which only takes part)."""
-        m = _read_mesh(obj, ob_eval, matrix, self.notes)
+        m = _read_mesh(obj, ob_eval, matrix, self.notes, self.images)
         normal, area = _polygon_geometry(m.corner_pos, m.lstart, m.ltotal)
         # a mirrored object (negative determinant) reverses the winding in world space; Blender and
         # Cycles keep its normals, so the front is then the clockwise side
@@ -272,7 +273,7 @@ class _MeshData:
         return self.co[self.cvert]
 
 
-def _read_mesh(obj, ob_eval, matrix, notes):
+def _read_mesh(obj, ob_eval, matrix, notes, images=None):
     """_MeshData of an evaluated object (its mesh is freed before returning)."""
     mesh = ob_eval.to_mesh()
     try:
@@ -285,7 +286,7 @@ def _read_mesh(obj, ob_eval, matrix, notes):
         mat_props = [material_properties(m, notes) for m in slots] or [material_properties(None, notes)]
         back_props = [material_properties(m, notes, back=True) for m in slots] or mat_props
         specs = [base_color_texture(m, notes) for m in slots]
-        textures, texture_uv, uv = _textures(specs, mesh, mat_props)
+        textures, texture_uv, uv = _textures(specs, mesh, mat_props, {} if images is None else images)
     finally:
         ob_eval.to_mesh_clear()
     return _MeshData(co, cvert, cedge, lstart, ltotal, mat_idx, sharp, cnormal, ctarget, cplane, matches, mat_props,
@@ -307,23 +308,28 @@ def _read_uv(mesh, name):
     return uv.reshape(-1, 2)
 
 
-def _textures(specs, mesh, mat_props):
+def _textures(specs, mesh, mat_props, images):
     """(core Texture per slot or None, the UV map name each reads, {UV map name: (L,2)}) of a mesh's
-    slots' TextureSpecs: a texture's factor is the slot's reflectance over the image's mean colour."""
-    textures, names, uv, pixels = [None] * len(specs), [None] * len(specs), {}, {}
+    slots' TextureSpecs: a texture's factor is the slot's reflectance over the image's mean colour.
+    images: {image name: (texels, srgb, mean, shared)}, read once per extraction and shared by every
+    mesh's Textures (the same texels array and summed-area table)."""
+    textures, names, uv = [None] * len(specs), [None] * len(specs), {}
     for k, spec in enumerate(specs):
         name = None if spec is None else _uv_name(mesh, spec)
         if name is None:
             continue
         if name not in uv:
             uv[name] = _read_uv(mesh, name)
-        key = id(spec.image)
-        if key not in pixels:
-            pixels[key] = (_image_texels(spec.image), image_mean(spec.image))
-        (texels, srgb), mean = pixels[key]
+        key = spec.image.name_full
+        if key not in images:
+            texels, srgb = _image_texels(spec.image)
+            lin = srgb_to_linear(texels) if srgb else texels
+            images[key] = (texels, srgb, lin.reshape(-1, 3).mean(axis=0, dtype=np.float64), {})
+        texels, srgb, mean, shared = images[key]
         rho = np.clip(mat_props[min(k, len(mat_props) - 1)][0], 0.0, MAX_REFLECTANCE)
         scale = np.divide(rho, mean, out=np.zeros(3), where=mean > 0)
-        textures[k] = Texture(texels, scale, spec.transform, spec.interpolation, spec.extension, srgb=srgb)
+        textures[k] = Texture(texels, scale, spec.transform, spec.interpolation, spec.extension, srgb=srgb,
+                              _shared=shared)
         names[k] = name
     return textures, names, uv
 

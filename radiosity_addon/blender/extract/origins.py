@@ -189,9 +189,7 @@ def _read_map(part, depsgraph, names):
         mesh.loop_triangles.foreach_get("polygon_index", tri_poly)
     finally:
         ob_eval.to_mesh_clear()
-    plane = _triangle_planes(co, cvert, tris.reshape(-1, 3))
-    if np.linalg.det(np.array(obj.matrix_world)[:3, :3]) < 0:      # oriented as Blender's face normals
-        plane = -plane
+    plane = part.corner_plane          # (the mesh is the one extracted: its loop triangles' normals)
     if vid is None or key is None or pid is None or pkey is None:
         return _nothing(obj.data) + (plane,)
     return _match(obj.data, tris, np.repeat(tri_poly, 3), cvert, (vid, key, pos), (pid, pkey)) + (plane,)
@@ -199,18 +197,6 @@ def _read_map(part, depsgraph, names):
 
 def _nothing(mesh):
     return np.full(len(mesh.loops), -1, dtype=np.int64), np.zeros(len(mesh.loops), dtype=bool)
-
-
-def _triangle_planes(co, cvert, tris):
-    """(L,3) unit normal (world space, by the world winding) of the first loop triangle holding each
-    corner: the triangle a corner is baked on, towards whose centre its gather point moves."""
-    p = co[cvert[tris]]
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-    out = np.zeros((len(cvert), 3))
-    for k in range(3):                                   # the first triangle holding a corner wins
-        out[tris[::-1, k]] = n[::-1]
-    return out
 
 
 def _match(mesh, loops, loop_poly, cvert, vertex_attrs, face_attrs):

@@ -33,8 +33,8 @@ EXTENSIONS = ("REPEAT", "EXTEND", "CLIP", "MIRROR")
 class Texture:
     """An image on a material's colour: reflectance(uv) = scale x texel colour at transform(uv).
 
-    texels (H,W,3) float linear RGB; scale (3,) the material's factor (Principled: 1 - Metallic,
-    1 - Transmission); transform (2,3) affine map from mesh UV to image UV (a Mapping node), identity
+    texels (H,W,3) RGB as stored (linear, or sRGB-encoded with `srgb`), kept as float32; scale (3,)
+    the material's factor (its reflectance over the image's mean colour); transform (2,3) affine map from mesh UV to image UV (a Mapping node), identity
     by default; interpolation as Blender's Image Texture ("Cubic" and "Smart" are read as "Linear");
     extension: "REPEAT" wraps, "EXTEND" clamps to the edge, "CLIP" is black outside [0,1], "MIRROR"
     reflects; uv_layer: index of the UV layer it reads in MeshTextures.uv; srgb: the texels are
@@ -101,8 +101,8 @@ class Texture:
         box within POINT_FOOTPRINT image texels reads colour() at its centre, one up to
         SAT_FOOTPRINT the mean of colour() at BOX_SAMPLES^2 points, a larger one the mean of the
         image texels (linear) it covers, each by its share (exact, from a summed-area table;
-        "REPEAT" and "MIRROR" tile, "EXTEND" and "CLIP" keep the part inside the image, "CLIP"
-        counting the rest black)."""
+        "REPEAT" tiles the image, "MIRROR" tiles it mirrored, "EXTEND" and "CLIP" keep the part
+        inside the image, "CLIP" counting the rest black)."""
         uv, half = np.asarray(uv, dtype=np.float64).reshape(-1, 2), np.asarray(half, dtype=np.float64).reshape(-1, 2)
         H, W = self.texels.shape[:2]
         h = np.abs(half) @ np.abs(self.transform[:, :2]).T * (W, H)            # half-extents in texels
@@ -135,9 +135,10 @@ class Texture:
         return total / np.maximum(area, 1e-300)[:, None]
 
     def _integral(self, x, y):
-        """(m,3) integral of the tiled linear image over [0,x] x [0,y] (texel units, any x, y)."""
+        """(m,3) integral of the tiled linear image over [0,x] x [0,y] (texel units, any x, y): the
+        table is periodic in the image (MIRROR: in the image and its mirror images, twice the size)."""
         sat = self._sat()
-        H, W = self.texels.shape[:2]
+        H, W = sat.shape[0] - 1, sat.shape[1] - 1
         qx, qy = np.floor(x / W), np.floor(y / H)
         rx, ry = x - qx * W, y - qy * H
 
@@ -152,14 +153,20 @@ class Texture:
                 + at(rx, ry))
 
     def _sat(self):
-        """(H+1, W+1, 3) summed-area table of the linear texels (cached)."""
-        sat = self._shared.get("sat")
+        """(H+1, W+1, 3) summed-area table of the linear texels, for MIRROR of the (2H, 2W) image with
+        its mirror images (one period of the mirrored tiling); cached and shared by copies."""
+        key = "sat mirrored" if self.extension == "MIRROR" else "sat"
+        sat = self._shared.get(key)
         if sat is None:
-            sat = np.zeros((self.texels.shape[0] + 1, self.texels.shape[1] + 1, 3))
-            sat[1:, 1:] = srgb_to_linear(self.texels) if self.srgb else self.texels
+            lin = srgb_to_linear(self.texels) if self.srgb else self.texels
+            if self.extension == "MIRROR":
+                lin = np.concatenate([lin, lin[:, ::-1]], axis=1)
+                lin = np.concatenate([lin, lin[::-1]], axis=0)
+            sat = np.zeros((lin.shape[0] + 1, lin.shape[1] + 1, 3))
+            sat[1:, 1:] = lin
             np.cumsum(sat, axis=0, out=sat)
             np.cumsum(sat, axis=1, out=sat)
-            self._shared["sat"] = sat
+            self._shared[key] = sat
         return sat
 
     def reflectance(self, uv, half=None):

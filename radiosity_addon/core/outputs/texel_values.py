@@ -214,9 +214,10 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
     shares = np.zeros((0, LABELS))
     extra = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)))
     if rows.size and texels.mesh is not None:
-        shares, (er, el, ex, en, ep, ea) = _fine_shares(result, texels, poly_face, rows, labels, prog.sub(0.01, 0.03))
+        shares, (er, el, ex, en, ep, eu, eh) = _fine_shares(result, texels, poly_face, rows, labels,
+                                                            prog.sub(0.01, 0.03))
         if len(er):
-            extra = (er, el, shade(ex, en, ep, ea, prog.sub(0.03, 0.05)))
+            extra = (er, el, shade(ex, en, ep, None if eu is None else (eu, eh), prog.sub(0.03, 0.05)))
     else:
         rows = rows[:0]
     # 2. the gather at every sub-sample, chunk by chunk
@@ -248,17 +249,17 @@ def texture_attributes(textures):
 
 
 def _texture_inputs(texels):
-    """(m, 4K) the sub-samples' texture UVs and their footprints (Texels.attributes, .footprint) side
-    by side, one row per sub-sample, or None."""
+    """(uv (m,2K), half (m,2K)): the sub-samples' texture UVs and footprints (Texels.attributes,
+    .footprint), one row per sub-sample, or None."""
     if texels.attributes is None:
         return None
     k = texels.attributes.shape[2]
-    return np.concatenate([texels.attributes.reshape(-1, k), texels.footprint.reshape(-1, k)], axis=1)
+    return texels.attributes.reshape(-1, k), texels.footprint.reshape(-1, k)
 
 
 class _Shade:
     """shade(x, n, poly, tex, progress) -> (m,3) W/m^2 shown at points x (m,3) with normals n (m,3)
-    on polygons poly (m,) (tex (m,4K): their texture UVs and footprints, _texture_inputs, or None:
+    on polygons poly (m,) (tex: their texture UVs and footprints, _texture_inputs, or None:
     a textured polygon's points reflect the texture's mean over their footprint): the gather on their
     core faces (Result.irradiance_at with the face: the side from the normal, its material), or for
     polygons without one the free gather and the polygon's material; then shading.shown."""
@@ -282,7 +283,7 @@ class _Shade:
             E[k], R[k] = self.poly_emission[poly[k]], self.poly_reflectance[poly[k]]
         point = None
         if self.textures is not None and tex is not None:
-            uv, half = (a.reshape(len(x), -1, 2).transpose(1, 0, 2) for a in np.split(tex, 2, axis=1))
+            uv, half = (a.reshape(len(x), -1, 2).transpose(1, 0, 2) for a in tex)
             point = self.textures.reflectance(poly, uv, half)
         return shown(self.contents, H, E, R, point)
 
@@ -307,7 +308,8 @@ def _mixed(texels, labels):
 def _fine_shares(result, texels, poly_face, rows, labels, progress):
     """For the texels `rows` (M,): (shares (M,LABELS) of their island area in each region, from
     the FINE points of each texel (NaN rows: none inside the island), extra): extra = (rows (E,),
-    labels (E,), points (E,3), normals (E,3), polygons (E,), attributes (E,k) or None), for each region that a texel's fine
+    labels (E,), points (E,3), normals (E,3), polygons (E,), texture UVs and footprints (E,k) or
+    None), for each region that a texel's fine
     points find and none of its used sub-samples lies in, the fine point of it nearest their
     centroid (to be gathered)."""
     used = _used(texels)
@@ -335,11 +337,11 @@ def _fine_shares(result, texels, poly_face, rows, labels, progress):
             d2 = ((x[sel] - centre[inv]) ** 2).sum(axis=1)
             order = np.lexsort((d2, inv))
             pick = sel[order[np.searchsorted(inv[order], np.arange(len(key)))]]
-            a = None if fine.attributes is None else np.concatenate([fine.attributes[q, s][pick],
-                                                                     fine.footprint[q, s][pick]], axis=1)
-            found.append((rows[at[key // LABELS]], key % LABELS, x[pick], n[pick], p[pick], a))
+            uv, half = (None, None) if fine.attributes is None else (fine.attributes[q, s][pick],
+                                                                     fine.footprint[q, s][pick])
+            found.append((rows[at[key // LABELS]], key % LABELS, x[pick], n[pick], p[pick], uv, half))
         progress(min(1.0, (at[-1] + 1) / len(rows)) if len(at) else 1.0, "texel regions")
     if not found:
         return shares, (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)),
-                        np.zeros(0, np.int64), None)
+                        np.zeros(0, np.int64), None, None)
     return shares, tuple(None if z[0] is None else np.concatenate(z) for z in zip(*found))

@@ -70,8 +70,9 @@ def test_a_mapping_transform_and_srgb_images_are_read_as_cycles_reads_them():
 
 def test_a_box_reads_the_exact_mean_of_the_texels_it_covers():
     """Boxes wider than SAT_FOOTPRINT image texels read the area-weighted mean of the texels they
-    cover (summed-area table): aligned to texels, across the image's edge (Repeat wraps, Clip counts
-    black, Extend keeps the inside), and cutting texels in part; smaller boxes their filtered samples."""
+    cover (summed-area table): aligned to texels, across the image's edge (Repeat wraps, Mirror runs
+    back, Clip counts black, Extend keeps the inside), and cutting texels in part; smaller boxes
+    their filtered samples."""
     big = RNG.random((40, 60, 3))                                     # 40 rows, 60 columns
     tex = Texture(big)
     # columns 10..39, rows 8..31 exactly: their plain mean
@@ -85,6 +86,11 @@ def test_a_box_reads_the_exact_mean_of_the_texels_it_covers():
     inside = big[:, 50:].reshape(-1, 3).mean(axis=0)
     np.testing.assert_allclose(Texture(big, extension="EXTEND").box(uv, half)[0], inside, rtol=1e-6)
     np.testing.assert_allclose(Texture(big, extension="CLIP").box(uv, half)[0], 0.5 * inside, rtol=1e-6)
+    # Mirror: past the right edge the image runs back, so columns 50..59 twice
+    np.testing.assert_allclose(Texture(big, extension="MIRROR").box(uv, half)[0], inside, rtol=1e-6)
+    uv, half = np.array([[0.0, 0.0]]), np.array([[10 / 60, 10 / 40]])      # a corner: rows and columns 0..9 four times
+    np.testing.assert_allclose(Texture(big, extension="MIRROR").box(uv, half)[0],
+                               big[:10, :10].reshape(-1, 3).mean(axis=0), rtol=1e-6)
     # a box cutting texels: half of column 10 and of column 40 count
     uv, half = np.array([[25.5 / 60, 0.5]]), np.array([[15 / 60, 0.5]])
     w = np.ones(60)
