@@ -14,7 +14,7 @@ one object at a time (objects share materials), at each --samples, and twice (se
 --ref-samples for the reference. Compared: texels wholly inside the UV islands (coverage 1; border
 texels are filtered differently by the two), per texel as bench/metrics.py does per corner (rms of
 the RGB difference over rms of the reference, noise-corrected by the two reference seeds).
-Results also go to bench/results/lightmap.json; the reference images to bench/refs/ (gitignored), reused
+Results also go to bench/results/lightmap.json; the reference images (float16) to bench/refs/, reused
 by later runs with the same size, UV method, step, reference samples, geometry and UV layout.
 """
 import argparse
@@ -132,14 +132,14 @@ def _layout_hash(objs):
 
 
 def save_reference(args, objs, seed, vals, seconds):
-    """Keep a reference seed's images in bench/refs/ (gitignored), keyed by the layout hash."""
+    """Keep a reference seed's images in bench/refs/ (committed, float16), keyed by the layout hash."""
     path = _ref_path(args)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     data = dict(np.load(path)) if os.path.exists(path) else {}
     if str(data.get("hash", "")) != _layout_hash(objs):
         data = {}
     for k, v in vals.items():
-        data[f"{seed}/{k}"] = v.astype(np.float32)
+        data[f"{seed}/{k}"] = v.astype(np.float16)          # (committed: half the size; 0.05% steps)
     data[f"{seed}/__seconds"] = np.float64(seconds)
     data["hash"] = np.array(_layout_hash(objs))
     np.savez_compressed(path, **data)
@@ -164,6 +164,8 @@ def main(argv=None):
     ap.add_argument("--ref-samples", type=int, default=4096)
     ap.add_argument("--step", type=float, default=0.017)
     ap.add_argument("--uv", choices=("smart", "pack"), default="smart")
+    ap.add_argument("--exact", action="store_true",
+                    help="also bake with Adaptive Texels off (every texel point gathered), in the same run")
     args = ap.parse_args(argv)
 
     desc = scenes.cornell_tessellated(step=args.step)
@@ -185,6 +187,19 @@ def main(argv=None):
     print(f"add-on: {rs.last_summary}; {ours_seconds:.1f} s wall clock")
     keep = {o.name: full_texels(o, args.size) for o in objs}
     ours = {o.name: pixels(bpy.data.images[f"{o.name} Radiosity"])[keep[o.name]] for o in objs}
+    exact = None
+    if args.exact:
+        rs.lightmap_adaptive = False
+        _select(objs)
+        t = time.perf_counter()
+        if bpy.ops.radiosity.bake() != {"FINISHED"}:
+            print(f"add-on bake failed: {rs.last_error}")
+            return 1
+        exact_seconds = time.perf_counter() - t
+        rs.lightmap_adaptive = True
+        print(f"add-on, Adaptive Texels off: {rs.last_summary}; {exact_seconds:.1f} s wall clock "
+              f"(adaptive: {exact_seconds / ours_seconds:.2f}x faster)")
+        exact = {o.name: pixels(bpy.data.images[f"{o.name} Radiosity"])[keep[o.name]] for o in objs}
     seeds = []
     cached = load_reference(args, objs)
     for seed in (0, 1):
@@ -200,6 +215,8 @@ def main(argv=None):
     table = metrics.compare(ours, ref)
     print(metrics.format_table(table, f"add-on texels vs Cycles {args.ref_samples} x 2 seeds "
                                       f"({sum(len(v) for v in keep.values())} full texels)"))
+    if exact is not None:
+        print(metrics.format_table(metrics.compare(exact, ref), "the same, Adaptive Texels off"))
     curve = []
     for n in args.samples:
         vals, sec = cycles_texture_bake(objs, args.size, n, seed=7)

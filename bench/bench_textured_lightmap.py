@@ -129,6 +129,8 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--ref-samples", type=int, default=256)
     ap.add_argument("--samples", type=int, nargs="*", default=[16, 64, 256])
+    ap.add_argument("--exact", action="store_true",
+                    help="also bake with Adaptive Texels off (every texel point gathered), in the same run")
     args = ap.parse_args(argv)
     ground = build()
     import radiosity_addon
@@ -141,18 +143,26 @@ def main(argv=None):
         for o in bpy.context.view_layer.objects:
             o.select_set(o == ground)
         bpy.context.view_layer.objects.active = ground
-        t = time.perf_counter()
-        if bpy.ops.radiosity.bake() != {"FINISHED"}:
-            print(f"add-on bake failed: {rs.last_error}")
-            return 1
-        ours_seconds = time.perf_counter() - t
-        ours = {"ground": _pixels(bpy.data.images["Ground Radiosity"])}
         seeds = [cycles_bake_texture(ground, args.size, args.ref_samples, seed, passes) for seed in (0, 1)]
         ref = {"ground": np.stack([s[0] for s in seeds])}
-        row = metrics.compare(ours, ref)["all"]
-        print(f"{contents}: add-on {ours_seconds:.1f} s ({rs.last_summary}); per texel vs Cycles "
-              f"{args.ref_samples} x 2 seeds ({seeds[0][1]:.1f} s each): error {100 * row['error']:.2f}%, "
-              f"noise-corrected {100 * row['corrected']:.2f}%")
+        rows = []
+        for adaptive in (True, False) if args.exact else (True,):
+            rs.lightmap_adaptive = adaptive
+            for o in bpy.context.view_layer.objects:
+                o.select_set(o == ground)
+            bpy.context.view_layer.objects.active = ground
+            t = time.perf_counter()
+            if bpy.ops.radiosity.bake() != {"FINISHED"}:
+                print(f"add-on bake failed: {rs.last_error}")
+                return 1
+            seconds = time.perf_counter() - t
+            row = metrics.compare({"ground": _pixels(bpy.data.images["Ground Radiosity"])}, ref)["all"]
+            rows.append((seconds, row))
+            print(f"{contents}: add-on, Adaptive Texels {'on' if adaptive else 'off'}, {seconds:.1f} s "
+                  f"({rs.last_summary}); per texel vs Cycles {args.ref_samples} x 2 seeds ({seeds[0][1]:.1f} s "
+                  f"each): error {100 * row['error']:.2f}%, noise-corrected {100 * row['corrected']:.2f}%")
+        rs.lightmap_adaptive = True
+        ours_seconds, row = rows[0]
         curve = []
         for n in args.samples:
             vals, sec = cycles_bake_texture(ground, args.size, n, 7, passes)

@@ -47,6 +47,9 @@ def parse_args(argv):
     ap.add_argument("--lightmap-atlas", action="store_true",
                     help="bake all the objects into one shared lightmap 'Radiosity Atlas' (sized from their "
                          "total area with --lightmap-density)")
+    ap.add_argument("--no-adaptive-texels", action="store_true",
+                    help="gather the light at every texel point (by default it is gathered where it changes and "
+                         "interpolated in between)")
     ap.add_argument("--exr-dir", metavar="DIR", help="also save each lightmap as a linear OpenEXR file in DIR")
     ap.add_argument("--exr-depth", choices=("16", "32"), help="OpenEXR bits per channel (default 32)")
     ap.add_argument("--no-pack", action="store_true", help="do not pack the lightmaps into the saved .blend")
@@ -113,6 +116,8 @@ def main(argv=None):
         rs.lightmap_atlas = True
     if args.no_pack:
         rs.lightmap_pack = False
+    if args.no_adaptive_texels:
+        rs.lightmap_adaptive = False
     if args.no_preview:
         rs.show_in_viewport = False
     view_layer = bpy.context.view_layer

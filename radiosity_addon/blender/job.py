@@ -60,12 +60,14 @@ class Job:
         self.attribute = settings.output in ("COLOR_ATTRIBUTE", "BOTH")
         self.lightmaps = []              # core.outputs.lightmaps.Layout per target object
         self.uv_created = []             # UV layers prepare() made (removed again by discard())
-        self.lightmap_options = dict(samples=settings.lightmap_samples, margin=settings.lightmap_margin)
+        self.lightmap_options = dict(samples=settings.lightmap_samples, margin=settings.lightmap_margin,
+                                     adaptive=settings.lightmap_adaptive)
         self.lightmap_pack = settings.lightmap_pack
         self.lightmap_save = settings.lightmap_directory if settings.lightmap_save else None
         self.lightmap_depth = settings.lightmap_depth
         self.lightmap_atlas = settings.lightmap_atlas        # one image ATLAS_NAME for all the objects
         self.images = []                 # [(image name, (H,W,3) radiance B/pi, warnings)] from run()
+        self.texel_points = [0, 0]       # the lightmaps' points: shown, gathered (the rest interpolated)
 
     def _capture(self, radiosity, patches):
         """Core preview callback (worker thread): keep a copy at most 4 times a second."""
@@ -148,15 +150,21 @@ class Job:
                 rgb, stats = lightmaps.texel_values(self.result, self.extracted, lay, sides, progress=sub,
                                                    contents=self.contents, **self.lightmap_options)
                 out.append((lay.image, rgb, _overlap_notes(lay.name, stats)))
+                self._count_points(stats)
             else:
                 tx, values, stats = lightmaps.object_texels(self.result, self.extracted, lay, sides, progress=sub,
                                                            contents=self.contents, **self.lightmap_options)
                 atlas.add(lay.name, tx, values)
                 notes.extend(_overlap_notes(lay.name, stats))
+                self._count_points(stats)
                 del tx
         if atlas is not None:
             out.append((lightmap.ATLAS_NAME, atlas.image(self.lightmap_options["margin"]), notes + atlas.notes(lightmap.ATLAS_NAME, lightmap.UV_NAME)))
         return out
+
+    def _count_points(self, stats):
+        self.texel_points[0] += stats.get("sub_samples", 0)
+        self.texel_points[1] += stats.get("gathered", 0)
 
     def discard(self):
         """Undo what prepare() changed in Blender (the new UV layers): for a bake that did not finish."""
@@ -220,6 +228,8 @@ class Job:
                    + ("" if s["converged"] else " (NOT converged)")
                    + (f"; {shared} object(s) share mesh data with another and kept its values" if shared else "")
                    + (f"; lightmaps: {', '.join(images[:3])}" + (" ..." if len(images) > 3 else "") if images else "")
+                   + (f" (light gathered at {self.texel_points[1]:,} of {self.texel_points[0]:,} texel points)"
+                      if images and self.texel_points[0] else "")
                    + _back_note(self.back_shown))
         rs = context.scene.radiosity
         rs["_last_patches"] = int(s["n_patches"])

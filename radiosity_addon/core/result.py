@@ -113,7 +113,7 @@ class Result:
         return np.maximum(D, 0.0)
 
     def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None,
-                      rays=None):
+                      rays=None, return_details=False):
         """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
         computed at each point: direct light with exact visibility, the final gather from the
         solution (core.gather). faces: (N,) face index of each point, or -1 / None for points on no
@@ -122,11 +122,15 @@ class Result:
         for points that lie inside an object (most of their rays reach one-sided backs).
         target_error: the adaptive gather's target for this call (default: the bake's gather_error;
         inf: one pass of gather_rays rays). rays: this call's first-pass rays per point (default the
-        bake's gather_rays)."""
+        bake's gather_rays). return_details: return (H, valid, scale, error): scale (N,) m, the
+        harmonic mean distance to the surfaces each point's gather rays hit, error (N,) the estimated
+        relative standard error of H (Gather.irradiance)."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
-        H, valid = self.gatherer().irradiance(x, n, f, seed=self._state.seed, progress=progress,
-                                              target_error=target_error, rays=rays)
-        return (H, valid) if return_valid else H
+        out = self.gatherer().irradiance(x, n, f, seed=self._state.seed, progress=progress,
+                                         target_error=target_error, rays=rays, return_details=return_details)
+        if return_details:
+            return out
+        return out if return_valid else out[0]
 
     def radiosity_at(self, points, normals, faces, return_valid=False, progress=None, target_error=None,
                      rays=None):

@@ -1,6 +1,7 @@
 """scripts/bake_radiosity.py end to end (bpy as a Python module), including its error exits."""
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -50,11 +51,12 @@ def test_cli_render_preview(blend, tmp_path):
 
 
 def test_cli_bakes_lightmaps(blend, tmp_path):
-    """--output TEXTURE --lightmap-size 16 --exr-dir: the saved file holds the packed lightmap, the
-    directory its OpenEXR, and the plane no attribute."""
+    """--output TEXTURE --lightmap-size 16 --exr-dir --no-adaptive-texels: the saved file holds the
+    packed lightmap (gathered at every texel point), the directory its OpenEXR, and the plane no
+    attribute."""
     out, exr = str(tmp_path / "out.blend"), tmp_path / "exr"
     r = _run(blend, "--quality", "PREVIEW", "--output", "TEXTURE", "--lightmap-size", "16", "--exr-dir", str(exr),
-             "--output-blend", out)
+             "--no-adaptive-texels", "--output-blend", out)
     assert r.returncode == 0, r.stderr
     assert (exr / "Plane_Radiosity.exr").exists()
     bpy.ops.wm.open_mainfile(filepath=out)
@@ -64,12 +66,16 @@ def test_cli_bakes_lightmaps(blend, tmp_path):
     image.pixels.foreach_get(px)
     np.testing.assert_allclose(px.reshape(-1, 4)[:, :3], 0.5 * 2.0 / math.pi, rtol=1e-4)
     assert "Radiosity" not in bpy.data.objects["Plane"].data.color_attributes
+    assert not bpy.context.scene.radiosity.lightmap_adaptive
+    gathered, shown = re.search(r"light gathered at ([\d,]+) of ([\d,]+) texel points",
+                                bpy.context.scene.radiosity.last_summary).groups()
+    assert gathered == shown
 
 
 def test_cli_help():
     r = _run("--help")
     assert r.returncode == 0 and "--patch-size" in r.stdout and "--output-blend" in r.stdout
-    assert "--lightmap-atlas" in r.stdout
+    assert "--lightmap-atlas" in r.stdout and "--no-adaptive-texels" in r.stdout
 
 
 @pytest.mark.parametrize("args, code, message", [

@@ -3,6 +3,7 @@ against closed forms (a point lamp over a plane, its shadow under a blocker, no 
 the UV layer rule, dilation, the OpenEXR round trip, both outputs, cancel, undo, bad input, preview."""
 import math
 import os
+import re
 
 import bpy
 import numpy as np
@@ -94,6 +95,30 @@ def test_shadow_of_a_blocker_and_no_leak_under_a_wall(addon):
     far[:, [0, -1]] = far[[0, -1], :] = False
     assert far.sum() > 200
     assert px[far].max() < 1e-3 * peak
+
+
+def test_adaptive_texels_read_what_every_point_gathered_reads(addon):
+    """Adaptive Texels on and off on a floor with a blocker's hard shadow and a wall standing on it
+    (64 x 64): per texel the same within 1.5% of the lit peak (the interpolated light is what the
+    gather there reads); on gathers at fewer than half the points, off at every one (the summary
+    says how many)."""
+    floor = floor_with_own_uv(2.0, 0.5)
+    point_lamp((-0.4, 0.0, 1.5), 200.0)
+    box_object("Blocker", (-0.65, -0.25, 0.5), (-0.15, 0.25, 0.52))
+    box_object("Wall", (0.3, -1.2, 0.0), (0.4, 1.2, 0.8))
+    addon.output, addon.lightmap_size, addon.patch_size = "TEXTURE", 64, 0.25
+    images, counts = {}, {}
+    for adaptive in (True, False):
+        addon.lightmap_adaptive = adaptive
+        select_only(floor)
+        assert bpy.ops.radiosity.bake() == {"FINISHED"}
+        images[adaptive] = image_pixels("Floor Radiosity")[..., :3]
+        gathered, shown = re.search(r"light gathered at ([\d,]+) of ([\d,]+) texel points", addon.last_summary).groups()
+        counts[adaptive] = (int(gathered.replace(",", "")), int(shown.replace(",", "")))
+    assert counts[False][0] == counts[False][1] == 64 * 64 * 4
+    assert counts[True][1] == counts[False][1] and counts[True][0] < 0.5 * counts[True][1]
+    peak = images[False].max()
+    assert np.abs(images[True] - images[False]).max() < 0.015 * peak
 
 
 def _pixel_coverage(obj, W):

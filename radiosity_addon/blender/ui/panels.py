@@ -50,6 +50,7 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
                 box.prop(rs, "lightmap_density")
             box.prop(rs, "lightmap_margin")
             box.prop(rs, "lightmap_samples")
+            box.prop(rs, "lightmap_adaptive")
             box.prop(rs, "lightmap_pack")
             box.prop(rs, "lightmap_save")
             if rs.lightmap_save:

@@ -126,6 +126,11 @@ class RadiositySettings(bpy.types.PropertyGroup):
     lightmap_samples: IntProperty(
         name="Texel Samples", description="Gather points per texel along each axis (a texel cut by a contact or an "
         "object standing on it reads the mean over the texel, the covered part dark)", default=2, min=1, max=4)
+    lightmap_adaptive: BoolProperty(
+        name="Adaptive Texels", default=True,
+        description="Gather the light on a coarse lattice of the texels' points and more finely only where it "
+        "changes (shadow edges, contacts, crevices, creases, seams); interpolate in between. Off: gather at "
+        "every point (slower, the same values within about a percent)")
     lightmap_pack: BoolProperty(name="Pack into .blend", default=True,
                                 description="Pack the lightmap images into the .blend file (kept on save)")
     lightmap_save: BoolProperty(name="Save as OpenEXR", default=False,

@@ -120,7 +120,7 @@ class Gather:
         self.rays_cast = 0
 
     def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None, target_error=None,
-                   rays=None):
+                   rays=None, return_details=False):
         """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
         index of each point (-1 or None: a free point), which enables contact and side handling.
 
@@ -129,7 +129,12 @@ class Gather:
         variances) exceeds `target_error` of the point's irradiance, the point is gathered again
         with 4 times as many of both, up to `max_rays`. target_error: this call's target instead of
         the gatherer's (inf: one pass); rays: this call's first-pass rays instead of `gather_rays`
-        (the light and near samples scale with them)."""
+        (the light and near samples scale with them). return_details: return (H, valid, scale,
+        error): scale (N,) m, the harmonic mean distance to what each point's gather rays hit
+        (escaped rays count as infinitely far; 0 for a point touching another face, inf where every
+        ray escaped: Ward's R, the distance over which the point's indirect light can change much),
+        error (N,) the estimated standard error of H relative to it (as the adaptive passes use it:
+        about 3 times the true one; 0 where H is exact)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
@@ -138,6 +143,7 @@ class Gather:
         H = np.zeros((N, 3))
         valid = np.ones(N, dtype=bool)
         error = np.zeros(N)
+        scale = np.zeros(N)
         todo, K, level = np.arange(N), int(rays or self.gather_rays), 0
         counts = []
         workers = workers or threads.workers()
@@ -150,7 +156,7 @@ class Gather:
                 # streams keyed by the points themselves: the same points give the same values in any
                 # call, and different batches never repeat one another's noise
                 rng = np.random.default_rng([seed, 17, level, zlib.crc32(x[idx].tobytes())])
-                H[idx], valid[idx], error[idx], c = self._block(x[idx], n[idx], f[idx], rng, K)
+                H[idx], valid[idx], error[idx], scale[idx], c = self._block(x[idx], n[idx], f[idx], rng, K)
                 counts.append(c)
                 return idx.size
 
@@ -166,13 +172,14 @@ class Gather:
                 break
             todo = todo[error[todo] > (self.target_error if target_error is None else target_error)]
         self.rays_cast += int(sum(counts))
-        return H, valid
+        return (H, valid, scale, error) if return_details else (H, valid)
 
     # ------------------------------------------------------------------ one batch
     def _block(self, x, n, f, rng, K):
         """Gather at points (m,3) with K rays each: (H (m,3), valid (m,), relative standard error
-        (m,) of the ray part, rays cast). A point touching another face face to face reads the
-        pocket's irradiance; the others gather (_gather_free)."""
+        (m,) of the ray part, distance scale (m,) m (irradiance(return_details)), rays cast). A point
+        touching another face face to face reads the pocket's irradiance; the others gather
+        (_gather_free)."""
         m = len(x)
         side, lift = self._point_sides(n, f)
         pf, ps = self.contacts.partner(x, f, side)
@@ -183,11 +190,12 @@ class Gather:
             H[t] = pocket_irradiance(self.scene, f[t], side[t], pf[t], ps[t])
         free = np.flatnonzero(~touching)
         valid = np.ones(m, dtype=bool)
-        error = np.zeros(m)
+        error, scale = np.zeros(m), np.zeros(m)
         if not free.size:
-            return H, valid, error, 0
-        H[free], valid[free], error[free], cast = self._gather_free(x[free], n[free], f[free], lift[free], rng, K)
-        return H, valid, error, cast
+            return H, valid, error, scale, 0
+        H[free], valid[free], error[free], scale[free], cast = self._gather_free(x[free], n[free], f[free],
+                                                                                 lift[free], rng, K)
+        return H, valid, error, scale, cast
 
     def _point_sides(self, n, f):
         """For points with unit normals n (m,3) on faces f (m,) (-1: a free point): the side of its
@@ -201,7 +209,8 @@ class Gather:
 
     def _gather_free(self, x, n, f, lift, rng, K):
         """Gather at points (m,3) that touch no face face to face (faces f, geometric normals lift),
-        K rays each: (H (m,3), valid (m,), relative standard error (m,), rays cast). The random
+        K rays each: (H (m,3), valid (m,), relative standard error (m,), distance scale (m,), rays
+        cast). The random
         stream is drawn in this order: ray directions, near-side reads, near visibility, small
         emitters, lights."""
         o, rays = self._trace(x, n, lift, rng, K)
@@ -219,7 +228,7 @@ class Gather:
         var_l += v
         H = rest[:, None] * Hf + Hn + lights
         cast = rays.e.size + cast_near + cast_emitters + cast_lights
-        return H, valid, _relative_error(H, rest, n_far, s1, s2, var_l), cast
+        return H, valid, _relative_error(H, rest, n_far, s1, s2, var_l), _harmonic_distance(rays, len(x)), cast
 
     def _trace(self, x, n, lift, rng, K):
         """Lifted origins (m,3) of points x (m,3) (normals n, geometric normals lift) and their
@@ -307,6 +316,15 @@ class Gather:
         m_lum = mean @ LUMINANCE
         var = np.maximum(s2 / np.maximum(n, 1) - m_lum * m_lum, 0.0) / np.maximum(n, 1)
         return (mean, var, n >= MIN_HITS), cast
+
+
+def _harmonic_distance(rays, m):
+    """(m,) m: K over the sum of 1/t of each point's rays that hit a surface (Ward's harmonic mean
+    distance R; escaped and lost rays add nothing, so inf where none hit)."""
+    hit = (rays.e >= 0) & ~rays.lost
+    inv = np.bincount(rays.q[hit], weights=1.0 / np.maximum(rays.t[hit], 1e-12), minlength=m)
+    with np.errstate(divide="ignore"):
+        return np.where(inv > 0, rays.K / np.maximum(inv, 1e-300), np.inf)
 
 
 def _into_touched(rays, te, ts, side_normal):

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .sides import _side_faces
+from .texel_cache import COARSE
 from .texel_values import dilate, texel_radiosity, texture_attributes
 from .texels import rasterize, texel_inset
 
@@ -31,7 +32,7 @@ def margin_rings(margin):
     return max(4, 2 * int(margin) + 2)
 
 
-def _gather(result, extracted, lay, sides, samples, progress, contents="RADIANCE"):
+def _gather(result, extracted, lay, sides, samples, progress, contents="RADIANCE", adaptive=True):
     """Texels of one object's UV layout and their gathered radiance ((H,W,3) float32, filled (H,W)):
     B/pi, or H/pi for contents "LIGHT"; a polygon with a texture (part.textures) reflects its colour.
     Polygons shown from the back (sides 1) are rasterised with their corner normals reversed, so
@@ -48,35 +49,37 @@ def _gather(result, extracted, lay, sides, samples, progress, contents="RADIANCE
     textures = getattr(part, "textures", None)
     tx = rasterize(lay.uv, part.corner_pos, normals, corner_poly, lay.triangles, lay.size, lay.size,
                    samples=samples, inset=texel_inset(result.scene), attributes=texture_attributes(textures))
+    stats = {}
     B, filled = texel_radiosity(result, tx, poly_face, progress, part.poly_reflectance, part.poly_emission,
-                                contents, textures)
-    return tx, B / np.pi, filled
-
-
-def _stats(tx, filled):
+                                contents, textures, cache=COARSE if adaptive else 1, stats=stats)
     n = int(filled.sum())
-    return dict(texels=len(tx), filled=n, overlaps=tx.overlaps, missing=int(len(tx) - n))
+    stats.update(texels=len(tx), filled=n, overlaps=tx.overlaps, missing=int(len(tx) - n))
+    return tx, B / np.pi, filled, stats
 
 
-def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE"):
+def texel_values(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE",
+                 adaptive=True):
     """(H,W,3) float32 radiance B/pi and stats of one object's lightmap (worker thread, NumPy only).
     sides: core.outputs.sides.chosen_sides() of its part: each texel shows the side its polygon's attribute
     shows. Texels outside the islands are dilated for margin_rings(margin) rings, then set to the
-    mean of the filled ones (mip levels do not darken towards black)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress, contents)
+    mean of the filled ones (mip levels do not darken towards black). adaptive: the light gathered
+    where it asks and interpolated between (texel_cache), else at every texel point. stats: texels,
+    filled, overlaps, missing, and the points shown (sub_samples) and gathered."""
+    tx, B, filled, stats = _gather(result, extracted, lay, sides, samples, progress, contents, adaptive)
     image, reached = dilate(B, filled, margin_rings(margin))
     if filled.any():
         image[~reached] = image[filled].mean(axis=0)
-    return image.astype(np.float32), _stats(tx, filled)
+    return image.astype(np.float32), stats
 
 
-def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE"):
+def object_texels(result, extracted, lay, sides, samples=2, margin=1, progress=None, contents="RADIANCE",
+                 adaptive=True):
     """(Texels, (N,3) float32 radiance B/pi of its N covered texels, stats) of one object of an atlas
     (worker thread): the values texel_values() gives those texels in the object's own image (every
     covered texel has its own; margin is not used here: Atlas.image() dilates)."""
-    tx, B, filled = _gather(result, extracted, lay, sides, samples, progress, contents)
+    tx, B, filled, stats = _gather(result, extracted, lay, sides, samples, progress, contents, adaptive)
     i, j = tx.ij
-    return tx, B[j, i].astype(np.float32), _stats(tx, filled)
+    return tx, B[j, i].astype(np.float32), stats
 
 
 class Atlas:

@@ -1,7 +1,8 @@
 """Texel values: the gather at a mesh's texels, reduced per texel, and the dilation of an image.
 
 texel_radiosity(result, texels, poly_face) -> (image (H,W,3) float32 of B in W/m^2, filled (H,W)):
-the gather (Result.radiosity_at) at every sub-sample, reduced per texel by resolve() to the mean
+the irradiance at every sub-sample (Result.irradiance_at, gathered where the light asks and
+interpolated between: texel_cache.py), what it shows there, reduced per texel by resolve() to the mean
 over the texel, as a Cycles texture bake averages its samples over the texel: the part of a texel
 under another object reads dark, whether the object stands on the surface (its face touches the
 texel's face to face: a contact, which reads the pocket between them), is sunk into it or
@@ -24,9 +25,10 @@ from ..progress import Progress
 from ..util import threads
 from ..util.sampling import tangent_frames
 from .shading import check_contents, shown
+from .texel_cache import COARSE, adaptive_irradiance
 from .texels import place_only, slices, texel_inset
 
-#: Sub-samples gathered per call of Result.radiosity_at (bounds the gather's temporaries).
+#: Sub-samples shown and resolved at a time (bounds the temporaries).
 GATHER_BATCH = 1 << 16
 #: Regions of a surface point (region_labels): open, touching another face face to face (a
 #: contact), enclosed by another object.
@@ -170,14 +172,16 @@ def _box3(a):
 
 
 def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=None, poly_emission=None,
-                    contents="RADIANCE", textures=None):
+                    contents="RADIANCE", textures=None, cache=COARSE, stats=None):
     """(image (H,W,3) float32 W/m^2, filled (H,W) bool): what each covered texel shows on the side
     its normals point to (contents, core.outputs.shading: B, or "LIGHT" H; Blender radiance: divide
     by pi; textures: the mesh's shading.MeshTextures, whose UV layers the texels were rasterised
     with as attributes (texture_attributes): a textured polygon's sub-samples reflect the image's
-    colour there), from Result.irradiance_at at every
-    sub-sample, reduced by resolve(): the mean over the texel, every part of it counted, as a
-    Cycles texture bake filters it. Sub-samples under a contact read the pocket, those inside
+    colour there), from the irradiance at every sub-sample (Result.irradiance_at, gathered on the
+    coarse lattice of texel_cache.adaptive_irradiance with cells of side `cache` sub-samples and
+    where the light asks, interpolated in between; cache=1 gathers every sub-sample; stats: a dict
+    given gets sub_samples and gathered, their counts), reduced by resolve(): the mean over the
+    texel, every part of it counted, as a Cycles texture bake filters it. Sub-samples under a contact read the pocket, those inside
     another object what the gather finds there (dark): no covered texel takes light from its
     neighbours. Texels whose 3 x 3 neighbourhood mixes regions (region_labels: open, in contact,
     enclosed) weigh each region by its share of the texel, measured at the FINE points; a region
@@ -185,8 +189,10 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
     outside the islands only: dilate() fills those. poly_face (n_polys,) maps mesh polygons to core
     faces (-1: none; such polygons' sub-samples are gathered with Result.irradiance_at as free
     points and use poly_reflectance / poly_emission (n_polys,3), as core/outputs/corners.py does).
-    Texels should be rasterised with inset=texel_inset(result.scene). The gather runs GATHER_BATCH
-    sub-samples at a time. progress(fraction, message) returning False cancels (Cancelled)."""
+    Texels should be rasterised with inset=texel_inset(result.scene). Sub-samples in a contact,
+    inside an object, outside their island or on overlapping islands are always gathered. The
+    values are shown GATHER_BATCH sub-samples at a time. progress(fraction, message) returning
+    False cancels (Cancelled)."""
     scene = result.scene
     W, H, N, S = texels.width, texels.height, len(texels), texels.samples ** 2
     if texels.inset < 0.5 * texel_inset(scene):
@@ -210,27 +216,35 @@ def texel_radiosity(result, texels, poly_face, progress=None, poly_reflectance=N
         prog(0.01 * sl.start / max(N * S, 1), "texel regions")
         labels[sl] = region_labels(result, points[sl], normals[sl], poly_face[polys[sl]])
     labels = labels.reshape(N, S)
-    rows = _mixed(texels, labels)
+    rows_mixed = _mixed(texels, labels)
     shares = np.zeros((0, LABELS))
     extra = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)))
-    if rows.size and texels.mesh is not None:
-        shares, (er, el, ex, en, ep, eu, eh) = _fine_shares(result, texels, poly_face, rows, labels,
+    if rows_mixed.size and texels.mesh is not None:
+        shares, (er, el, ex, en, ep, eu, eh) = _fine_shares(result, texels, poly_face, rows_mixed, labels,
                                                             prog.sub(0.01, 0.03))
         if len(er):
             extra = (er, el, shade(ex, en, ep, None if eu is None else (eu, eh), prog.sub(0.03, 0.05)))
     else:
-        rows = rows[:0]
-    # 2. the gather at every sub-sample, chunk by chunk
+        rows_mixed = rows_mixed[:0]
+    # 2. the irradiance at every sub-sample: gathered where the light asks (texel_cache), else
+    # interpolated; then what each shows, and each texel's value
+    eligible = (labels.ravel() == OPEN) & texels.inside.ravel() & ~np.repeat(texels.overlap, S)
+
+    def gather(rows, progress):
+        return shade.irradiance(points[rows], normals[rows], polys[rows], progress)
+
+    H_all, gathered = adaptive_irradiance(gather, texels, eligible, prog.sub(0.05, 0.97), coarse=cache)
+    if stats is not None:
+        stats.update(sub_samples=N * S, gathered=int(gathered.sum()))
     image = np.zeros((H * W, 3), dtype=np.float32)
     filled = np.zeros(H * W, dtype=bool)
-    chunks = slices(N, GATHER_BATCH // S)
-    for c, sl in enumerate(chunks):
+    for sl in slices(N, GATHER_BATCH // S):
         sub = texels.select(sl)
-        sp = prog.sub(0.05 + 0.95 * c / len(chunks), 0.05 + 0.95 * (c + 1) / len(chunks))
-        B = shade(sub.points.reshape(-1, 3), sub.normals.reshape(-1, 3), sub.poly.ravel(), _texture_inputs(sub), sp)
+        rows = slice(sl.start * S, sl.stop * S)
+        B = shade.show(H_all[rows], sub.normals.reshape(-1, 3), sub.poly.ravel(), _texture_inputs(sub))
         local = np.full((len(sub), LABELS), np.nan)                # the shares measured in this chunk
-        lo, hi = np.searchsorted(rows, [sl.start, sl.stop])
-        local[rows[lo:hi] - sl.start] = shares[lo:hi]
+        lo, hi = np.searchsorted(rows_mixed, [sl.start, sl.stop])
+        local[rows_mixed[lo:hi] - sl.start] = shares[lo:hi]
         mine = (extra[0] >= sl.start) & (extra[0] < sl.stop)
         value = resolve(B.reshape(-1, S, 3), sub, labels[sl], local,
                         (extra[0][mine] - sl.start, extra[1][mine], extra[2][mine]))
@@ -269,21 +283,37 @@ class _Shade:
         self.poly_reflectance, self.poly_emission = poly_reflectance, poly_emission
 
     def __call__(self, x, n, poly, tex, progress):
-        result, scene = self.result, self.result.scene
+        return self.show(self.irradiance(x, n, poly, progress)[0], n, poly, tex)
+
+    def irradiance(self, x, n, poly, progress):
+        """(H (m,3) W/m^2, valid (m,), scale (m,) m, error (m,): Gather.irradiance(return_details))
+        at the points."""
+        result = self.result
         f = self.poly_face[poly]
-        H, E, R = (np.zeros((len(x), 3)) for _ in range(3))
+        H, valid = np.zeros((len(x), 3)), np.ones(len(x), dtype=bool)
+        scale, error = np.zeros(len(x)), np.zeros(len(x))
+        for k in (np.flatnonzero(f >= 0), np.flatnonzero(f < 0)):
+            if k.size:
+                on = f[k] if f[k[0]] >= 0 else None
+                H[k], valid[k], scale[k], error[k] = result.irradiance_at(x[k], n[k], on, progress=progress,
+                                                                          return_details=True)
+        return H, valid, scale, error
+
+    def show(self, H, n, poly, tex):
+        """(m,3) W/m^2 that points with normals n on polygons poly show under irradiance H (m,3)."""
+        scene = self.result.scene
+        f = self.poly_face[poly]
+        E, R = np.zeros((len(H), 3)), np.zeros((len(H), 3))
         k = np.flatnonzero(f >= 0)
         if k.size:
-            H[k] = result.irradiance_at(x[k], n[k], f[k], return_valid=True, progress=progress)[0]
             side = (np.einsum("ij,ij->i", n[k], scene.face_normal[f[k]]) < 0).astype(np.int64)
             E[k], R[k] = scene.side_emission(f[k], side), scene.side_reflectance(f[k], side)
         k = np.flatnonzero(f < 0)
         if k.size:
-            H[k] = result.irradiance_at(x[k], n[k], None, return_valid=True, progress=progress)[0]
             E[k], R[k] = self.poly_emission[poly[k]], self.poly_reflectance[poly[k]]
         point = None
         if self.textures is not None and tex is not None:
-            uv, half = (a.reshape(len(x), -1, 2).transpose(1, 0, 2) for a in tex)
+            uv, half = (a.reshape(len(H), -1, 2).transpose(1, 0, 2) for a in tex)
             point = self.textures.reflectance(poly, uv, half)
         return shown(self.contents, H, E, R, point)
 

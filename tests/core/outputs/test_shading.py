@@ -152,8 +152,9 @@ def test_texels_show_the_texture_in_every_texel_and_light_only_the_irradiance():
     mesh = uv_mesh(scene, [0, 1], uv)
     textures = MeshTextures([mesh["uv"]], [0, -1], [Texture(CELLS, scale=(1.0, 0.5, 0.8), interpolation="Closest")])
     tx = raster(mesh, 40, 40, inset=texel_inset(scene), attributes=texture_attributes(textures))
-    img, filled = texel_radiosity(result, tx, mesh["poly_face"], textures=textures)
-    light, _ = texel_radiosity(result, tx, mesh["poly_face"], contents="LIGHT", textures=textures)
+    # every sub-sample gathered (cache=1): the texture's colour on the exact irradiance
+    img, filled = texel_radiosity(result, tx, mesh["poly_face"], textures=textures, cache=1)
+    light, _ = texel_radiosity(result, tx, mesh["poly_face"], contents="LIGHT", textures=textures, cache=1)
     i, j = tx.ij
     floor = tx.poly[:, 0] == 0
     use = np.where(tx.inside.any(axis=1)[:, None], tx.inside, True)[floor]

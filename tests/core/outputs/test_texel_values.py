@@ -6,6 +6,7 @@ import pytest
 from radiosity_addon.core import Cancelled, PointLight, RadiosityWarning, Sky, SunLight, bake
 from radiosity_addon.core.outputs.texel_values import (CONTACT, ENCLOSED, LABELS, OPEN, dilate, resolve,
                                                        texel_radiosity)
+from radiosity_addon.core.outputs.texel_cache import TOLERANCE
 from radiosity_addon.core.outputs.texels import texel_inset
 from tests.support.builders import SceneBuilder, raster, rect_uv, uv_mesh, uv_quads
 from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits_box
@@ -125,7 +126,8 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_its_footprint_covers_its_sh
     wholly under the box read 0 (the contact); a texel the footprint cuts reads its visible part
     times its visible share (the footprint's share reads the contact's 0: the texel's mean, as a
     Cycles texture bake takes it), at most the unoccluded value; no texel clear of the footprint and the
-    shadow is darker than its unoccluded direct light."""
+    shadow is darker than its unoccluded direct light (by more than the adaptive gather's
+    interpolation may err: a quarter of texel_cache.TOLERANCE, where the lamp's falloff bends)."""
     lamp, P = np.array([1.9, 0.8, 1.0]), 40.0
     lo, hi = np.array([0.53, 0.53, 0.0]), np.array([0.97, 0.97, 0.4])
     rho = 0.5
@@ -175,7 +177,7 @@ def test_a_box_on_a_lit_floor_casts_exact_shadow_and_its_footprint_covers_its_sh
     c = np.flatnonzero(clear)
     w = np.where(tx.inside[c].any(axis=1)[:, None], tx.inside[c], True)
     floor_direct = rho * (direct[c] * w).sum(axis=1) / w.sum(axis=1)
-    assert (v[c] >= floor_direct * (1 - 1e-4)).all()
+    assert (v[c] >= floor_direct * (1 - TOLERANCE / 4)).all()
 
 
 def _convex_hits(p, d, planes):
@@ -280,10 +282,11 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     x[:, 2] = np.maximum(x[:, 2], 2e-3)
     ref = result.radiosity_at(x, tx.normals.reshape(-1, 3), mesh["poly_face"][tx.poly.ravel()])
     ref = resolve(ref.reshape(len(tx), -1, 3), tx)
-    # both are gathers with their own noise: about 0.5-1% each, and up to 4% between seeds in the
-    # texels beside the box's vertical edges (the light changes steeply there); a leak under the
+    # both are gathers with their own noise: about 0.5-1% each, and up to 4% each in the texels
+    # beside the box's vertical edges (the light changes steeply there; a point's noise depends on
+    # the batch it is gathered in, so their difference reaches 8.5% in one texel); a leak under the
     # floor shows as 40% in every texel along it (see the inset check below)
     rel = np.abs(img[j, i, 0][low] / ref[low, 0] - 1)
-    assert np.median(rel) < 0.01 and rel.max() < 0.08, (np.median(rel), rel.max())
+    assert np.median(rel) < 0.01 and rel.max() < 0.1, (np.median(rel), rel.max())
     with pytest.warns(RadiosityWarning, match="inset"):
         texel_radiosity(result, raster(mesh, 4, 4), mesh["poly_face"])
