@@ -163,8 +163,8 @@ class Job:
         return out
 
     def _count_points(self, stats):
-        self.texel_points[0] += stats.get("sub_samples", 0)
-        self.texel_points[1] += stats.get("gathered", 0)
+        self.texel_points[0] += stats["sub_samples"]
+        self.texel_points[1] += stats["gathered"]
 
     def discard(self):
         """Undo what prepare() changed in Blender (the new UV layers): for a bake that did not finish."""

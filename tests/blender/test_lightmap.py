@@ -55,23 +55,27 @@ def test_point_lamp_texels_against_closed_form(addon):
     assert "Radiosity" not in floor.data.color_attributes          # TEXTURE only: no attribute
 
 
-def test_shadow_of_a_blocker_and_no_leak_under_a_wall(addon):
-    """A black square 0.5 m above a plane, below a point lamp: texels whose sub-samples all lie in
-    its shadow are dark, lit ones read the closed form (2%). A black wall (a closed box) stands on
-    the plane: every texel on the far side, also those it cuts, stays dark (no light under it)."""
-    rho, P, W, size = 0.5, 200.0, 40, 2.0
-    floor = floor_with_own_uv(size, rho)
-    lamp = point_lamp((-0.4, 0.0, 1.5), P)
+BLOCKER_RHO, BLOCKER_P, BLOCKER_LAMP = 0.5, 200.0, (-0.4, 0.0, 1.5)
+
+
+def _blocker_scene():
+    """A 2 m floor (rho 0.5, own UVs) under a 200 W point lamp, a black square 0.5 m above it and a
+    black wall (a closed box) standing on it. Returns the floor."""
+    floor = floor_with_own_uv(2.0, BLOCKER_RHO)
+    point_lamp(BLOCKER_LAMP, BLOCKER_P)
     box_object("Blocker", (-0.65, -0.25, 0.5), (-0.15, 0.25, 0.52))
     box_object("Wall", (0.3, -1.2, 0.0), (0.4, 1.2, 0.8))
-    addon.output = "TEXTURE"
-    addon.lightmap_size = W
-    addon.patch_size = 0.25
-    select_only(floor)
-    assert bpy.ops.radiosity.bake() == {"FINISHED"}
-    px = image_pixels("Floor Radiosity")[..., 0]
+    return floor
+
+
+def _blocker_truth(W):
+    """For _blocker_scene's W x W lightmap: (shadow, lit, closed, far) (W,W): texels whose
+    sub-samples all lie in the blocker's shadow, texels wholly lit (not on the image border), the
+    closed form rho P cos / (4 pi d^2) / pi averaged over each texel's sub-samples, and texels
+    wholly on or beyond the wall's lamp-side face (x >= 0.3)."""
+    rho, P, size = BLOCKER_RHO, BLOCKER_P, 2.0
     xy = _sub_sample_xy(W, size)
-    L = np.array(lamp.location)
+    L = np.array(BLOCKER_LAMP)
     # shadow of the blocker's top (z = 0.52) on the floor: the lamp's rays through the square
     t = (L[2] - 0.52) / L[2]
     hit = L[:2] + t * (xy - L[:2])                 # where the ray from the lamp to each point crosses z = 0.52
@@ -87,26 +91,42 @@ def test_shadow_of_a_blocker_and_no_leak_under_a_wall(addon):
     shadow = under.all(axis=-1) & lit_band.all(axis=-1)
     lit = ~under.any(axis=-1) & lit_band.all(axis=-1)
     lit[[0, -1], :] = lit[:, [0, -1]] = False
-    assert shadow.sum() > 20 and lit.sum() > 300
-    peak = closed.mean(axis=-1)[lit].max()
-    assert px[shadow].max() < 0.02 * peak
-    np.testing.assert_allclose(px[lit], closed.mean(axis=-1)[lit], rtol=0.02)
-    far = (xy[..., 0] > 0.3).any(axis=-1)          # every texel the wall covers in part, and beyond
+    x0 = (np.arange(W) / W - 0.5) * size          # each texel column's lower x edge
+    far = np.broadcast_to(x0 >= 0.3 - 1e-9, (W, W)).copy()      # wholly under the wall or beyond it
     far[:, [0, -1]] = far[[0, -1], :] = False
+    return shadow, lit, closed.mean(axis=-1), far
+
+
+def test_shadow_of_a_blocker_and_no_leak_under_a_wall(addon):
+    """A black square 0.5 m above a plane, below a point lamp: texels whose sub-samples all lie in
+    its shadow are dark, lit ones read the closed form (2%). A black wall (a closed box) stands on
+    the plane: every texel under it or beyond it stays dark (no light under it)."""
+    W = 40
+    floor = _blocker_scene()
+    addon.output = "TEXTURE"
+    addon.lightmap_size = W
+    addon.patch_size = 0.25
+    select_only(floor)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    px = image_pixels("Floor Radiosity")[..., 0]
+    shadow, lit, closed, far = _blocker_truth(W)
+    assert shadow.sum() > 20 and lit.sum() > 300
+    peak = closed[lit].max()
+    assert px[shadow].max() < 0.02 * peak
+    np.testing.assert_allclose(px[lit], closed[lit], rtol=0.02)
     assert far.sum() > 200
     assert px[far].max() < 1e-3 * peak
 
 
 def test_adaptive_texels_read_what_every_point_gathered_reads(addon):
     """Adaptive Texels on and off on a floor with a blocker's hard shadow and a wall standing on it
-    (64 x 64): per texel the same within 1.5% of the lit peak (the interpolated light is what the
-    gather there reads); on gathers at fewer than half the points, off at every one (the summary
-    says how many)."""
-    floor = floor_with_own_uv(2.0, 0.5)
-    point_lamp((-0.4, 0.0, 1.5), 200.0)
-    box_object("Blocker", (-0.65, -0.25, 0.5), (-0.15, 0.25, 0.52))
-    box_object("Wall", (0.3, -1.2, 0.0), (0.4, 1.2, 0.8))
-    addon.output, addon.lightmap_size, addon.patch_size = "TEXTURE", 64, 0.25
+    (64 x 64): with it on, lit texels read the closed form (1%), shadowed ones and those beyond the
+    wall stay dark, and per texel it is within 1.5% of the lit peak of the bake with every point
+    gathered; on gathers at fewer than half the points, off at every one (the summary says how
+    many)."""
+    W = 64
+    floor = _blocker_scene()
+    addon.output, addon.lightmap_size, addon.patch_size = "TEXTURE", W, 0.25
     images, counts = {}, {}
     for adaptive in (True, False):
         addon.lightmap_adaptive = adaptive
@@ -115,10 +135,15 @@ def test_adaptive_texels_read_what_every_point_gathered_reads(addon):
         images[adaptive] = image_pixels("Floor Radiosity")[..., :3]
         gathered, shown = re.search(r"light gathered at ([\d,]+) of ([\d,]+) texel points", addon.last_summary).groups()
         counts[adaptive] = (int(gathered.replace(",", "")), int(shown.replace(",", "")))
-    assert counts[False][0] == counts[False][1] == 64 * 64 * 4
+    assert counts[False][0] == counts[False][1] == W * W * 4
     assert counts[True][1] == counts[False][1] and counts[True][0] < 0.5 * counts[True][1]
-    peak = images[False].max()
-    assert np.abs(images[True] - images[False]).max() < 0.015 * peak
+    shadow, lit, closed, far = _blocker_truth(W)
+    assert shadow.sum() > 50 and lit.sum() > 800 and far.sum() > 500
+    adaptive = images[True][..., 0]
+    peak = closed[lit].max()
+    np.testing.assert_allclose(adaptive[lit], closed[lit], rtol=0.01)
+    assert adaptive[shadow].max() < 0.02 * peak and adaptive[far].max() < 1e-3 * peak
+    assert np.abs(images[True] - images[False]).max() < 0.015 * images[False].max()
 
 
 def _pixel_coverage(obj, W):

@@ -47,8 +47,9 @@ CONTENTS_KEY = "radiosity_contents"
 #: accepted pixels per side (larger images are refused: the texels would need gigabytes)
 MIN_SIZE, MAX_SIZE = 8, 8192
 #: bytes the rasteriser and the gather keep per sub-sample (points, normals, polygon, flags, region
-#: label, values)
-BYTES_PER_SAMPLE = 3 * 8 + 3 * 4 + 4 + 2 + 1 + 3 * 8 + 8
+#: label, values), and the adaptive gather's (irradiance, distance scale, noise, lattice
+#: coordinates, key and order, flags: core/outputs/texel_cache.py)
+BYTES_PER_SAMPLE = 3 * 8 + 3 * 4 + 4 + 2 + 1 + 3 * 8 + 8 + (3 * 8 + 8 + 8 + 4 * 8 + 4)
 #: a lightmap bake is refused when its texels alone would need more than this
 MEMORY_LIMIT = 4 << 30
 #: preview: an unlinked Image Texture node made active in the object's materials (what solid

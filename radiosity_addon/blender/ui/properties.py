@@ -130,7 +130,7 @@ class RadiositySettings(bpy.types.PropertyGroup):
         name="Adaptive Texels", default=True,
         description="Gather the light on a coarse lattice of the texels' points and more finely only where it "
         "changes (shadow edges, contacts, crevices, creases, seams); interpolate in between. Off: gather at "
-        "every point (slower, the same values within about a percent)")
+        "every point (about 3 times slower; the benches measure the same per-texel error against Cycles)")
     lightmap_pack: BoolProperty(name="Pack into .blend", default=True,
                                 description="Pack the lightmap images into the .blend file (kept on save)")
     lightmap_save: BoolProperty(name="Save as OpenEXR", default=False,

@@ -26,7 +26,9 @@ coarse lattice's spacing (COARSE / 2 sub-samples) bounds the light's smallest un
 """
 import numpy as np
 
+from ..progress import Progress
 from ..util.colour import LUMINANCE
+from .texels import slices
 
 #: the first cells' side in sub-samples (a power of 2): light is gathered at least every COARSE / 2
 COARSE = 16
@@ -84,74 +86,66 @@ def adaptive_irradiance(gather, texels, eligible, progress=None, coarse=COARSE, 
     gather(rows, progress) -> (H (k,3), valid (k,) bool, scale (k,) m, error (k,)) gathers at the
     sub-samples `rows` (flat indices into texels.points.reshape(-1, 3)); scale: their harmonic
     mean distance to the surfaces they see, error: H's estimated relative standard error
-    (Gather.irradiance(return_details)). eligible (N*S,) bool: sub-samples that
-    may be interpolated (the others are all gathered). The others get the bilinear interpolation of
-    the four corners of the half cell around them (module docstring). coarse: the first cells'
-    side (a power of 2; 1 or 2 gathers every sub-sample). progress(fraction, message)."""
+    (Gather.irradiance(return_details)). eligible (N*S,) bool: sub-samples that may be
+    interpolated (the others are all gathered). The others get the bilinear interpolation of the
+    four corners of the half cell around them (module docstring). coarse: the first cells' side
+    (a power of 2; 1 or 2 gathers every sub-sample). progress(fraction, message): a callback or
+    a Progress."""
     pts = texels.points.reshape(-1, 3)
     nrm = np.asarray(texels.normals, dtype=np.float64).reshape(-1, 3)
     M = len(pts)
     eligible = np.asarray(eligible, dtype=bool)
     H, valid, scale, sigma = np.zeros((M, 3)), np.zeros(M, dtype=bool), np.zeros(M), np.zeros(M)
-    done = np.zeros(M, dtype=bool)
-    report = progress or (lambda f, m: True)
+    done = np.zeros(M, dtype=bool)                       # gathered
+    read = np.zeros(M, dtype=bool)                       # gathered or interpolated
+    prog = progress if isinstance(progress, Progress) else Progress(progress)
 
-    def run(rows, share):
+    def run(rows):
         rows = np.unique(rows[rows >= 0])
         rows = rows[~done[rows]]
         if rows.size:
             lo = done.sum() / max(M, 1)
-            h, v, r, e = gather(rows, _sub(report, lo, lo + share * rows.size / max(M, 1)))
-            H[rows], valid[rows], scale[rows], done[rows] = h, v, r, True
+            h, v, r, e = gather(rows, prog.sub(lo, min(1.0, lo + rows.size / max(M, 1))))
+            H[rows], valid[rows], scale[rows], done[rows], read[rows] = h, v, r, True, True
             sigma[rows] = e * (h @ LUMINANCE)                # W/m^2
 
     coarse = int(coarse)
     if coarse <= 2 or M == 0:
-        run(np.arange(M), 1.0)
+        run(np.arange(M))
         return H, done
     gx, gy = lattice_coordinates(texels)
     n = texels.samples
     lat = _Lattice(gx, gy, texels.width * n, texels.height * n)
-    run(np.flatnonzero(~eligible), 1.0)
+    run(np.flatnonzero(~eligible))
     cells = np.unique(np.stack([gx // coarse, gy // coarse], axis=1), axis=0)
-    corner_of = np.full((M, 4), -1, dtype=np.int64)      # the half cell each interpolated point reads
-    weight_of = np.zeros((M, 4))
     floor, p = None, coarse
     while p >= 4 and len(cells):
         h = p // 2
         nine = np.stack([lat.at(cells[:, 0] * p + a * h, cells[:, 1] * p + b * h) for a, b in NINE], axis=1)
-        run(nine.ravel(), 1.0)
+        run(nine.ravel())
         if floor is None:
             seen = done & eligible & valid
             floor = FLOOR * float((H[seen] @ LUMINANCE).mean()) if seen.any() else 0.0
         rejected = []
-        for part in _chunks(len(cells), CELL_BATCH // (p + 1) ** 2):
+        for part in slices(len(cells), CELL_BATCH // (p + 1) ** 2):
             ok, inner = _cell_test(lat, cells[part] * p, p, nine[part], pts, nrm, H, valid, scale, sigma,
                                    eligible, tolerance, floor)
             a = np.flatnonzero(ok)
             if a.size:
-                _assign(corner_of, weight_of, inner[a], nine[part][a], p)
+                _interpolate(H, read, done, inner[a], nine[part][a], p)
             rejected.append(part.start + np.flatnonzero(~ok))
         r = np.concatenate(rejected)
         kids = np.concatenate([np.stack([2 * cells[r, 0] + dx, 2 * cells[r, 1] + dy], axis=1)
                                for dx in (0, 1) for dy in (0, 1)])
-        has = np.zeros(len(kids), dtype=bool)                         # halves holding a sub-sample
-        for dx in range(h + 1):
-            for dy in range(h + 1):
-                has |= lat.at(kids[:, 0] * h + dx, kids[:, 1] * h + dy) >= 0
+        du, dv = _offsets(h)                            # the halves that hold a sub-sample go on
+        has = (lat.at(kids[:, :1] * h + du[None], kids[:, 1:] * h + dv[None]) >= 0).any(axis=1)
         cells, p = kids[has], h
     if len(cells):                                      # cells of side 2: every point gathered
-        run(np.concatenate([lat.at(cells[:, 0] * p + a, cells[:, 1] * p + b).ravel()
-                            for a in range(p + 1) for b in range(p + 1)]), 1.0)
-    todo = np.flatnonzero(~done)
-    if todo.size:
-        c = corner_of[todo]
-        lost = (c < 0).any(axis=1)
-        if lost.any():                        # (not expected: every point lies in a cell that is tested)
-            run(todo[lost], 1.0)
-            todo = todo[~lost]
-        H[todo] = np.einsum("mk,mkc->mc", weight_of[todo], H[corner_of[todo]])
-    report(1.0, "texels gathered")
+        du, dv = _offsets(p)
+        run(lat.at(cells[:, :1] * p + du[None], cells[:, 1:] * p + dv[None]).ravel())
+    # every sub-sample lies in a cell that was accepted (interpolated) or split down to side 2
+    assert read.all(), "adaptive_irradiance left sub-samples without a value"
+    prog(1.0, "texels gathered")
     return H, done
 
 
@@ -206,27 +200,17 @@ def _cell_test(lat, origin, p, nine, pts, nrm, H, valid, scale, sigma, eligible,
     return ok, inner
 
 
-def _assign(corner_of, weight_of, inner, nine, p):
-    """Point every sub-sample of accepted cells (inner (A,K), their NINE points nine (A,9)) at the
-    corners of the half cell it lies in, with its bilinear weights there."""
+def _interpolate(H, read, done, inner, nine, p):
+    """Give every sub-sample of accepted cells that is not gathered (inner (A,K), the cells' NINE
+    points nine (A,9)) the bilinear interpolation of the corners of the half cell it lies in; H and
+    read are changed in place (a point on an edge two accepted cells share reads the same from both)."""
     h = p // 2
     du, dv = _offsets(p)
     hx, hy = np.minimum(du // h, 1), np.minimum(dv // h, 1)            # which half (0/1 each way)
     grid = np.full((len(nine), 3, 3), -1, dtype=np.int64)
     grid[:, NINE[:, 0], NINE[:, 1]] = nine
     corners = np.stack([grid[:, hx + a, hy + b] for a, b in ((0, 0), (1, 0), (0, 1), (1, 1))], axis=-1)  # (A,K,4)
-    w = _bilinear((du - hx * h) / h, (dv - hy * h) / h)                          # (K,4)
-    sel = inner >= 0
-    corner_of[inner[sel]] = corners[sel]
-    weight_of[inner[sel]] = np.broadcast_to(w, inner.shape + (4,))[sel]
-
-
-def _chunks(n, size):
-    size = max(1, int(size))
-    return [slice(a, min(n, a + size)) for a in range(0, n, size)]
-
-
-def _sub(report, lo, hi):
-    lo = min(lo, 1.0)
-    hi = max(lo, min(hi, 1.0))
-    return lambda f, m: report(lo + (hi - lo) * f, m)
+    w = np.broadcast_to(_bilinear((du - hx * h) / h, (dv - hy * h) / h), inner.shape + (4,))    # (A,K,4)
+    sel = (inner >= 0) & ~done[np.maximum(inner, 0)]
+    H[inner[sel]] = np.einsum("mk,mkc->mc", w[sel], H[corners[sel]])
+    read[inner[sel]] = True

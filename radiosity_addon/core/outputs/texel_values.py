@@ -287,17 +287,8 @@ class _Shade:
 
     def irradiance(self, x, n, poly, progress):
         """(H (m,3) W/m^2, valid (m,), scale (m,) m, error (m,): Gather.irradiance(return_details))
-        at the points."""
-        result = self.result
-        f = self.poly_face[poly]
-        H, valid = np.zeros((len(x), 3)), np.ones(len(x), dtype=bool)
-        scale, error = np.zeros(len(x)), np.zeros(len(x))
-        for k in (np.flatnonzero(f >= 0), np.flatnonzero(f < 0)):
-            if k.size:
-                on = f[k] if f[k[0]] >= 0 else None
-                H[k], valid[k], scale[k], error[k] = result.irradiance_at(x[k], n[k], on, progress=progress,
-                                                                          return_details=True)
-        return H, valid, scale, error
+        at the points (polygons without a core face: free points, face -1)."""
+        return self.result.irradiance_at(x, n, self.poly_face[poly], progress=progress, return_details=True)
 
     def show(self, H, n, poly, tex):
         """(m,3) W/m^2 that points with normals n on polygons poly show under irradiance H (m,3)."""
