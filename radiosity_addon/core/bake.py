@@ -148,7 +148,7 @@ def _clustered_transport(scene, elements, layout, state, opts, hier, prog):
     F, info = clustered_form_factors(scene, elements, layout, state.rays, state.contacts, opts["rays_per_patch"],
                                      seed, prog.sub(0.02, 0.8), sparse=hier)
     prog(0.8, "form factors to small emitters")
-    emitters, _ = bright_emitters(scene, elements, layout)
+    emitters, _ = bright_emitters(scene, elements, layout, state.contacts)
     smp = info["samples"]
     args = (emitters, smp["points"], smp["normals"], smp["valid"], state.rays, np.random.default_rng([seed, 3]))
     if hier:

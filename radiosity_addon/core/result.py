@@ -18,6 +18,7 @@ from .gather.near import NearRadiosity
 from .light.selection import bright_emitters, bright_for_gather
 from .light.sources import Sky
 from .progress import Progress
+from .scene.contacts import covered_sides
 from .scene.scene import Scene
 from .solution import light_and_solve
 
@@ -88,7 +89,9 @@ class Result:
                 state.ensure_rays(self.scene, self.elements)
             lay = self.layout
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
-            emitters, _ = bright_emitters(self.scene, self.elements, lay)
+            if state.contacts is not None:
+                side_b[covered_sides(self.elements, state.contacts)] = 0.0
+            emitters, _ = bright_emitters(self.scene, self.elements, lay, state.contacts)
             emitters = bright_for_gather(emitters, lay, self.radiosity)
             sky = [l.radiance for l in self.scene.lights if isinstance(l, Sky)]
             near = NearRadiosity(self.scene, self.elements, lay, side_b,

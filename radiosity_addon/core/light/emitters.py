@@ -67,6 +67,29 @@ class Emitter:
                      sides=self.sides)
         return em, mean[None]
 
+    def planes(self):
+        """The emitter split by plane: one Emitter per set of polygons with one normal and one plane
+        (within 1e-9 and 1e-7 of its extent), in order of first appearance, each keeping its
+        sides and patches. A box-shaped lamp gives six, each of which merged() can make one
+        polygon; its visible fraction is then sampled per plane (a point sees a box's faces with
+        different form factors, so one pattern over the whole area would weigh them wrongly)."""
+        if len(self.polygons) <= 1:
+            return [self]
+        span = max(float(np.ptp(self.polygons.reshape(-1, 3), axis=0).max()), 1e-300)
+        offset = np.einsum("kj,kj->k", self.polygons[:, 0], self.normals)
+        keys = np.column_stack([np.round(self.normals * 1e9), np.round(offset / span * 1e7)]).astype(np.int64)
+        _, first, group = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        group = np.asarray(group).reshape(-1)
+        if len(first) == 1:
+            return [self]
+        out = []
+        for g in np.argsort(first):
+            k = group == g
+            out.append(Emitter(self.polygons[k], self.normals[k], self.exitance[k],
+                               sides=None if self.sides is None else self.sides[k],
+                               patch=None if self.patch is None else self.patch[k]))
+        return out
+
     def polygon_areas(self):
         """(k,) m^2 of each polygon."""
         P = self.polygons

@@ -3,6 +3,7 @@ the solve and exact direct light in the gather (next-event estimation, as Cycles
 emission spread over the scene (a furnace) and curved emitters of many pieces stay in the form factors."""
 import numpy as np
 
+from ..scene.contacts import covered_sides
 from ..scene.regions import regions
 from ..util.colour import LUMINANCE
 from .emitters import Emitter
@@ -20,7 +21,7 @@ EXACT_PATCHES = 16
 BRIGHT = 4.0
 
 
-def bright_emitters(scene, elements, patches):
+def bright_emitters(scene, elements, patches, contacts=None):
     """Emitters sampled like lights: emitting patches whose connected region (faces sharing vertices)
     emits from less than LIGHT_AREA of the total surface area, or whose area-mean exitance
     (luminance) exceeds BRIGHT times the scene's (a window pane, a ceiling panel, a neon strip in a
@@ -30,7 +31,10 @@ def bright_emitters(scene, elements, patches):
     stays in the form factors. Relighting keeps the form factors, so results stay linear in the
     emission whichever emitters were chosen. A region of more than MAX_POLYGONS pieces (a glowing
     curved mesh) stays in the form factors too: its exact form factor would cost that many contour
-    integrals at every point. One Emitter per region. Returns (emitters, is_light (P,) bool)."""
+    integrals at every point. One Emitter per plane of a region (Emitter.planes: a box-shaped
+    lamp is six, each one polygon after merging; MAX_POLYGONS counts the merged polygons of all
+    of them). contacts (scene.contacts.Contacts, or None): element sides wholly in a contact
+    (scene.contacts.covered_sides) are left out of the emitters (they light only the pocket). Returns (emitters, is_light (P,) bool)."""
     E, A = patches.emission, patches.area
     emits = E.max(axis=1) > 0
     face_region = regions(scene)
@@ -45,6 +49,12 @@ def bright_emitters(scene, elements, patches):
     mp = patches.member_patch
     sel = is_light[mp]
     e, s, p = patches.members[sel, 0], patches.members[sel, 1], mp[sel]
+    if contacts is not None and len(e):
+        # a side lying on another surface (a neon tube's back on the wall) emits into the contact
+        # only: sampled as a light, its points in the other surface's plane would light what lies
+        # behind that surface
+        free = ~covered_sides(elements, contacts)[e, s]
+        e, s, p = e[free], s[free], p[free]
     emitters = []
     for g in np.unique(face_region[elements.face[e]]):
         k = face_region[elements.face[e]] == g
@@ -53,10 +63,11 @@ def bright_emitters(scene, elements, patches):
         corners[back] = corners[back][:, ::-1]
         normal = np.where(back[:, None], -elements.normal[e[k]], elements.normal[e[k]])
         em = Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k])
-        if len(em.merged()[0].polygons) > MAX_POLYGONS:
+        planes = em.planes()
+        if sum(len(part.merged()[0].polygons) for part in planes) > MAX_POLYGONS:
             is_light[p[k]] = False
             continue
-        emitters.append(em)
+        emitters.extend(planes)
     return emitters, is_light
 
 

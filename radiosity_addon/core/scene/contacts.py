@@ -11,7 +11,7 @@ grouped by plane, hashed on a 2-D grid in that plane, and candidate triangle pai
 against each other (Sutherland-Hodgman); overlaps of positive area become contact pieces.
 
 Contacts.partner(points, faces, sides) -> (partner face, partner side) per point, -1 where the
-point touches nothing.
+point touches nothing. covered_sides(elements, contacts) -> (E,2) the element sides a contact covers.
 """
 import numpy as np
 
@@ -268,6 +268,29 @@ class Contacts:
         pe[q] = self.partner_face[piece]
         ps[q] = self.partner_side[piece]
         return pe, ps
+
+
+#: covered_sides tests an element's corners this share of the way towards its centroid
+COVER_INSET = 0.01
+
+
+def covered_sides(elements, contacts):
+    """(E,2) bool: element sides wholly in contact (their centroid and their corners, moved
+    COVER_INSET towards it, lie in contact pieces: a neon tube's back on the wall, the floor under
+    a standing box). Another surface covers such a side: no ray can reach it, and one that reports
+    it (the two surfaces are hit at the same distance) has met the partner."""
+    E = len(elements.face)
+    out = np.zeros((E, 2), dtype=bool)
+    if not len(contacts) or E == 0:
+        return out
+    c = elements.centroid[:, None]
+    pts = np.concatenate([c, elements.corners + COVER_INSET * (c - elements.corners)], axis=1)    # (E,5,3)
+    k = pts.shape[1]
+    faces = np.repeat(elements.face, k)
+    for side in (0, 1):
+        hit = contacts.partner(pts.reshape(-1, 3), faces, np.full(E * k, side))[0] >= 0
+        out[:, side] = hit.reshape(E, k).all(axis=1)
+    return out
 
 
 def _same_polygons(scene, f, g, tol, face_tables):

@@ -6,6 +6,7 @@ from radiosity_addon.core import Scene, bake
 from radiosity_addon.core.discretize.clusters import cluster
 from radiosity_addon.core.discretize.elements import make_elements
 from radiosity_addon.core.light.selection import LIGHT_AREA, bright_emitters
+from tests.support.builders import SceneBuilder
 from tests.support.closed_forms import point_to_parallel_rectangle
 
 
@@ -74,3 +75,92 @@ def test_emission_spread_over_the_scene_stays_in_the_form_factors():
     emitters, is_light = bright_emitters(scene, elements, patches)
     small = patches.face >= 16
     assert len(emitters) == 1 and is_light[small].all() and not is_light[~small].any()
+
+
+def _lambert(x, n, poly):
+    """Lambert's contour integral: the unoccluded form factor from a point x with unit normal n to a
+    planar polygon (k,3) wholly above its horizon, counter-clockwise seen from where it emits."""
+    r = np.asarray(poly, float) - x
+    total = 0.0
+    for a, b in zip(r, np.roll(r, -1, axis=0)):
+        c = np.cross(a, b)
+        total += np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1, 1)) * (c @ n) / np.linalg.norm(c)
+    return -total / (2 * np.pi)
+
+
+
+def _box_polygons(lo, hi):
+    """The six outward faces of an axis-aligned box, as SceneBuilder.box builds them."""
+    b = SceneBuilder()
+    b.box(lo, hi)
+    return [np.array(b.V)[f] for f in b.F]
+
+
+def _tube(b, lo, hi, segments, emission):
+    """An emitting black box, one connected mesh (shared vertices), whose four long faces (along x)
+    are each cut into `segments` quads, as a tessellated model's; its ends are one quad each."""
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    base = len(b.V)
+    for x in np.linspace(x0, x1, segments + 1):
+        b.V.extend([(x, y0, z0), (x, y1, z0), (x, y1, z1), (x, y0, z1)])
+    polys = []
+    for i in range(segments):
+        r, t = base + 4 * i, base + 4 * i + 4
+        polys += [[r + k, r + (k + 1) % 4, t + (k + 1) % 4, t + k] for k in range(4)]
+    end = base + 4 * segments
+    polys += [[base + 3, base + 2, base + 1, base], [end, end + 1, end + 2, end + 3]]
+    for poly in polys:
+        b.F.append(poly)
+        b.rho.append([0.0] * 3)
+        b.em.append([emission] * 3)
+        b.two.append(False)
+
+
+def test_a_box_shaped_lamp_is_a_light_face_by_face():
+    """A neon tube: a 1.2 x 0.04 x 0.04 m emitting box of 122 quads 0.6 m over a black floor. Its
+    area is far under LIGHT_AREA, but its faces lie in six planes, so the merged emitter had one
+    polygon per element (more than MAX_POLYGONS) and the tube was left to the gather's rays: floor
+    irradiance 22% rms off its closed form at 64 points, and 100% at worst (measured). Taken plane by plane
+    (Emitter.planes) it is a light of six polygons: the irradiance is M times the sum of Lambert's
+    form factors to the faces that face each point."""
+    M, lo, hi = 20.0, (-0.6, -0.02, 0.58), (0.6, 0.02, 0.62)
+    b = SceneBuilder()
+    b.grid(-1.5, 1.5, -1.5, 1.5, 0.0, 6, rho=0.0)
+    _tube(b, lo, hi, 30, M)
+    scene = b.scene()
+    res = bake(scene, patch_size=0.05)
+    emitters, _ = bright_emitters(scene, res.elements, res.layout)
+    assert len(emitters) == 6 and all(len(em.merged()[0].polygons) == 1 for em in emitters)
+    xy = np.random.default_rng(1).uniform(-1.4, 1.4, (64, 2))
+    x = np.column_stack([xy, np.zeros(len(xy))])
+    n = np.tile([0.0, 0.0, 1.0], (len(x), 1))
+    H = res.irradiance_at(x, n)
+    faces = _box_polygons(lo, hi)
+    normals = [np.cross(f[1] - f[0], f[2] - f[0]) for f in faces]
+    exact = np.array([M * sum(_lambert(p, n[0], f) for f, nf in zip(faces, normals) if nf @ (p - f[0]) > 0)
+                      for p in x])
+    rel = H[:, 0] / exact - 1
+    assert np.sqrt(np.mean(rel ** 2)) < 0.01
+    assert np.abs(rel).max() < 0.03
+
+
+def test_a_lamp_against_a_wall_lights_nothing_behind_it():
+    """The same tube with its back faces on a two-sided wall (a contact): the back emits into the
+    contact only. Sampled as a light, its points lay in the wall's plane and lit the floor behind
+    the wall; a ray from there reported the back instead of the wall (both at the same distance)
+    and read its exitance. Behind the wall nothing is lit (black world, black wall back, nothing
+    else there): the floor's irradiance is 0 (it was up to 0.038 W/m^2, half the front's mean)."""
+    M = 20.0
+    b = SceneBuilder()
+    b.grid(-1.5, 1.5, -1.5, 1.5, 0.0, 6, rho=0.5)
+    wall = [(-1.5, 1.0, 0.0), (1.5, 1.0, 0.0), (1.5, 1.0, 2.0), (-1.5, 1.0, 2.0)]
+    b.face(wall, rho=0.0, two_sided=True)
+    _tube(b, (-0.6, 0.96, 1.0), (0.6, 1.0, 1.04), 30, M)
+    scene = b.scene()
+    res = bake(scene, patch_size=0.05)
+    behind = np.column_stack([np.random.default_rng(2).uniform(-1.4, 1.4, 32), np.random.default_rng(3).uniform(
+        1.05, 1.45, 32), np.zeros(32)])
+    up = np.tile([0.0, 0.0, 1.0], (32, 1))
+    assert np.abs(res.irradiance_at(behind, up)).max() == 0.0
+    floor_behind = (res.patches.face < 36) & (res.patches.centroid[:, 1] > 1.0)     # and the solve's patches
+    assert floor_behind.any() and np.abs(res.radiosity[floor_behind]).max() == 0.0
