@@ -1,10 +1,13 @@
 """Corner values (core.outputs.corners): one gather per vertex and normal, moved off creases and contact
 lines, checked on a furnace with every kind of contact and on a lit room's creases."""
+from dataclasses import replace
+
 import numpy as np
 
 from radiosity_addon.core import PointLight, Sky, bake
 from radiosity_addon.core.outputs.corners import corner_radiosity, gather_points, side_scores
 from tests.support.builders import SceneBuilder, corner_mesh, furnace_scene
+from tests.support.closed_forms import point_to_parallel_rectangle
 
 
 def test_every_corner_of_a_furnace_reads_the_furnace_value():
@@ -104,3 +107,33 @@ def test_two_sided_smooth_sphere_reads_its_outside_at_every_vertex():
     lit = cos > 0.3
     assert lit.sum() > 100 and valid.all()
     np.testing.assert_allclose(B[lit, 0], 0.5 * (np.pi * 0.2 + P * cos[lit] / (4 * np.pi * r[lit] ** 2)), rtol=0.02)
+
+
+def test_a_corner_normal_tilted_off_its_triangle_is_gathered_above_it():
+    """A flat-shaded quad that is not planar (Suzanne's, at level 0) gives its corners the polygon's
+    normal, a degree or so off the triangle each is baked on. Moved into the face within that
+    normal's tangent plane, a corner's point sank under its triangle wherever the plane tilts down
+    towards the face's centre (by up to 0.16 ray epsilons at the slope UNDER_TOL allowed, 0.02);
+    its gather rays then started behind its own triangle and read its dark back: on Suzanne,
+    corners that Cycles reads 0.2-0.5 read 0.0002. Here a black ceiling faces a glowing 20 m floor
+    1 m below (exitance M, read by the gather's rays): every corner's irradiance is M times the
+    point-to-rectangle form factor, whatever the tilt. (With the old tolerance the sunk points read
+    9-21% low at slopes 0.012-0.018, measured.)"""
+    M, h, L = 2.0, 1.0, 10.0
+    b = SceneBuilder()
+    b.grid(-L, L, -L, L, 0.0, 4, rho=0.0, emission=M)
+    ceiling = b.grid(-1, 1, -1, 1, h, 4, rho=0.0, up=False)
+    scene = b.scene()
+    result = bake(scene, patch_size=0.5)
+    mesh = corner_mesh(scene, ceiling)
+    for slope in (0.006, 0.012, 0.018):
+        for a in np.radians([0, 90, 200]):
+            tilt = np.array([slope * np.cos(a), slope * np.sin(a), -1.0])
+            n = np.tile(tilt / np.linalg.norm(tilt), (len(mesh.corner_pos), 1))
+            m = replace(mesh, corner_normal=n, corner_face_normal=np.tile([0.0, 0.0, -1.0], (len(n), 1)))
+            key, x, _, _, _ = gather_points(m, scene.ray_epsilon)
+            assert (x[:, 2] <= h + 1e-12).all()                    # on or below the ceiling's plane
+            H, _ = corner_radiosity(result, m, contents="LIGHT")
+            exact = M * np.array([point_to_parallel_rectangle(-L - p[0], L - p[0], -L - p[1], L - p[1], h)
+                                  for p in x[key]])
+            np.testing.assert_allclose(H[:, 0], exact, rtol=0.01)     # the tilt and the rays: < 0.9%
