@@ -290,3 +290,67 @@ def test_furnace_along_a_wedge_contact():
         n = np.tile(scene.face_normal[f], (k, 1))
         B = result.radiosity_at(x, n, faces=np.full(k, f))
         np.testing.assert_allclose(B, 2.0, rtol=0.01)
+
+
+def _sky_below_plane(n, g, steps=400):
+    """Cycles' sky irradiance (per unit L) from the directions above n's horizon but below g's plane:
+    only its light sampling counts there, with the weight p_l^2 / (p_l^2 + p_b^2) (p_l = 1/(4 pi), p_b
+    = cos / pi); a midpoint quadrature over n's hemisphere."""
+    t, p = np.meshgrid((np.arange(steps) + 0.5) * (np.pi / 2) / steps, (np.arange(4 * steps) + 0.5) * 2 * np.pi / (4 * steps),
+                       indexing="ij")
+    e1 = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    d = (np.sin(t)[..., None] * (np.cos(p)[..., None] * e1 + np.sin(p)[..., None] * e2) + np.cos(t)[..., None] * n)
+    below = d @ g <= 0
+    cos = np.cos(t)
+    pb, pl = cos / np.pi, 1 / (4 * np.pi)
+    w = pl ** 2 / (pl ** 2 + pb ** 2)
+    dw = np.sin(t) * (np.pi / 2 / steps) * (2 * np.pi / (4 * steps))
+    return float((np.where(below, w * cos, 0.0) * dw).sum())
+
+
+def test_no_reflected_light_from_below_the_triangle_a_smooth_normal_is_tilted_off():
+    """Cycles shades a smooth normal n, tilted off its triangle's normal g, as a diffuse surface whose
+    BSDF-sampled directions below the triangle's plane count for nothing: light reflected by other
+    surfaces never arrives from there, and a light only through its own sampling, with its
+    multiple-importance weight. A convex ridge (two black faces each sloping 30 degrees down from
+    it, a low-poly smooth mesh's edge) and a point on it (0.01 ray epsilons into face A: at a mesh's
+    vertex its own triangle is a narrow wedge, so rays below its plane pass beyond it at once) with
+    the smooth normal +z, 30 degrees off A's:
+    - a sunlit white panel 1 m away, seen between 3 and 22 degrees above the point's horizon, below
+      A's plane: the point reads 0 (it read 0.055, the panel through the rays below A's plane);
+    - a uniform sky: pi L (1 + n.g) / 2 (the cosine lobe above A's plane) plus the sky below it at
+      its weight (a quadrature), 3.031 L (it read pi L).
+    The same for a free point given `geometric` (for which nothing was cut before), and for one in
+    an open sky."""
+    c, s_ = np.cos(np.radians(30)), np.sin(np.radians(30))
+    n = np.array([[0.0, 0.0, 1.0]])
+    g = np.array([[0.0, -s_, c]])
+    exact = np.pi * (1 + n[0] @ g[0]) / 2 + _sky_below_plane(n[0], g[0])
+    sun = SunLight(np.array([0.0, 0.98, 0.2]) / np.linalg.norm([0.0, 0.98, 0.2]), (3.0, 3.0, 3.0))
+    for lights, panel in (([sun], True), ([Sky((1.0, 1.0, 1.0))], False)):
+        b = SceneBuilder()
+        b.face([(-1, 0, 0), (-1, -c, -s_), (1, -c, -s_), (1, 0, 0)], rho=0.0)             # A: down to -y
+        b.face([(-1, 0, 0), (1, 0, 0), (1, c, -s_), (-1, c, -s_)], rho=0.0)               # B: to +y
+        if panel:
+            b.face([(-1, 1, 0.05), (1, 1, 0.05), (1, 1, 0.4), (-1, 1, 0.4)], rho=0.9)     # facing -y
+        res = bake(b.scene(lights), patch_size=0.1)
+        x = np.array([[0.0, -0.01 * c, -0.01 * s_]]) * res.scene.ray_epsilon
+        if panel:
+            assert res.radiosity[res.patches.face == 2].max() > 2.0          # lit (B shades its foot)
+        for faces, geometric in ((np.array([0]), None), (np.array([-1]), g)):
+            H = res.irradiance_at(x, n, faces, rays=4096, target_error=np.inf, geometric=geometric)[0, 0]
+            if panel:
+                assert H == 0.0
+            else:
+                assert H == pytest.approx(exact, rel=0.005)
+    b = SceneBuilder()
+    b.face([(50, 50, -50), (50.1, 50, -50), (50.1, 50.1, -50)], rho=0.0)           # far away: an open sky
+    res = bake(b.scene([Sky((1.0, 1.0, 1.0))]), patch_size=0.1)
+    H = res.irradiance_at(np.zeros((1, 3)), n, None, rays=4096, target_error=np.inf, geometric=g)
+    assert H[0, 0] == pytest.approx(exact, rel=0.005)
+    assert res.irradiance_at(np.zeros((1, 3)), n, None, rays=4096, target_error=np.inf)[0, 0] == pytest.approx(np.pi)
+    for bad in (np.zeros((2, 3)), np.full((1, 3), np.nan)):
+        with pytest.raises(InvalidScene):
+            res.irradiance_at(np.zeros((1, 3)), n, None, geometric=bad)
