@@ -116,7 +116,7 @@ class Result:
         return np.maximum(D, 0.0)
 
     def irradiance_at(self, points, normals, faces=None, return_valid=False, progress=None, target_error=None,
-                      rays=None, return_details=False, geometric=None):
+                      rays=None, return_details=False):
         """(N,3) W/m^2 arriving at the front (the side `normals` points to) of surface points (N,3),
         computed at each point: direct light with exact visibility, the final gather from the
         solution (core.gather). faces: (N,) face index of each point, or -1 / None for points on no
@@ -127,19 +127,10 @@ class Result:
         inf: one pass of gather_rays rays). rays: this call's first-pass rays per point (default the
         bake's gather_rays). return_details: return (H, valid, scale, error): scale (N,) m, the
         harmonic mean distance to the surfaces each point's gather rays hit, error (N,) the estimated
-        relative standard error of H (Gather.irradiance). geometric: (N,3) the geometric normal of
-        the triangle each point is shaded on, where a (smooth) normal is tilted off it: as in
-        Cycles, no light reflected by other surfaces arrives from below that plane, and the sky
-        only with its light-sampling weight (default: each face's normal; none for points on no
-        face)."""
+        relative standard error of H (Gather.irradiance)."""
         x, n, f = _points(points, normals, faces, self.scene.n_faces)
-        if geometric is not None:
-            geometric = np.asarray(geometric, dtype=np.float64)
-            if geometric.shape != x.shape or not np.isfinite(geometric).all():
-                raise InvalidScene(f"geometric normals must be a finite {x.shape} array")
         out = self.gatherer().irradiance(x, n, f, seed=self._state.seed, progress=progress,
-                                         target_error=target_error, rays=rays, return_details=return_details,
-                                         geometric=geometric)
+                                         target_error=target_error, rays=rays, return_details=return_details)
         if return_details:
             return out
         return out if return_valid else out[0]

@@ -206,9 +206,9 @@ def test_live_subdivision_corners_are_gathered_on_the_evaluated_surface(addon):
     """A rounded cube (live Subdivision Surface 2, smooth: convex everywhere) above a ground. Each
     original corner is gathered at the evaluated vertex its original vertex becomes (on the evaluated
     surface, where Blender bakes it), not at the cage vertex (over 0.1 m off). Applying the modifier and
-    baking again gives the same values at those corners, each against the applied corner on the same
-    triangle: the same geometry, points, normals and triangles (measured: rms 0.67%, max 2.2%; the
-    gather points differ where a vertex's corners share one in the applied bake)."""
+    baking again gives the same values at those vertices: the same geometry, the same points, normals
+    and gather points (on a convex surface both place the point the same way; on a concave one the
+    live bake keeps it on its triangle, where the applied bake's tangent-plane move takes it under)."""
     _ground()
     _lights()
     obj = _subdivided(bpy.ops.mesh.primitive_cube_add, "Rounded", 2, size=1.0, location=(0.2, 0.1, 1.0))
@@ -236,14 +236,9 @@ def test_live_subdivision_corners_are_gathered_on_the_evaluated_surface(addon):
     select_only(obj)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     applied = attribute(obj)[:, :3]
-    # each live corner against the applied corner on the same triangle (Blender bakes an original
-    # corner on the first evaluated triangle of its vertex; where a smooth normal leans off its
-    # triangles, the corners of one vertex differ by the light below each triangle's plane)
-    after = prepare(bpy.context).extracted.targets[0].corner_mesh()
-    index = {(tuple(p.round(6)), tuple(t.round(6))): j for j, (p, t) in enumerate(zip(after.corner_pos,
-                                                                                       after.corner_target))}
-    same = np.array([index[(tuple(p.round(6)), tuple(t.round(6)))] for p, t in zip(mesh.corner_pos, mesh.corner_target)])
-    e = relative_errors(live, applied[same])
+    acv = np.array([lp.vertex_index for lp in obj.data.loops])
+    at_vertex = np.stack([np.bincount(acv, weights=applied[:, c]) / np.bincount(acv) for c in range(3)], 1)
+    e = relative_errors(live, at_vertex[cv])
     print(f"live vs applied: rms {np.sqrt((e ** 2).mean()):.4f}, max {e.max():.4f}")
     assert np.sqrt((e ** 2).mean()) < 0.01 and e.max() < 0.05
 

@@ -78,35 +78,3 @@ def _clipped(R, h, n):
     en = (X * entries).sum(axis=2)
     chord = _edge_terms(*ex, *en, n[:, 0], n[:, 1], n[:, 2])
     return np.abs(total + np.where(has_chord, chord, 0.0))
-
-
-def clip_below(poly, x, g):
-    """Polygons poly (N,K,3) clipped to the half-space above the planes through x (N,3) with unit
-    normals g (N,3), (y - x) . g >= 0 (Sutherland-Hodgman): (N,2K,3), each clipped polygon's corners
-    in order, padded by repeating its last corner (zero-length edges add nothing to the contour
-    integral); a polygon wholly below collapses to one point (form factor 0). For a shading normal
-    tilted off its triangle's plane g: Cycles takes no reflected light from below that plane."""
-    poly = np.asarray(poly, dtype=np.float64)
-    N, K = poly.shape[:2]
-    cap = 2 * K                  # a convex polygon gains at most one corner; a warped quad two
-    h = np.einsum("nkj,nj->nk", poly - x[:, None], g)                        # (N,K) heights over the plane
-    out = np.empty((N, cap, 3))
-    count = np.zeros(N, dtype=np.int64)
-    rows = np.arange(N)
-    for k in range(K):
-        a, b = poly[:, k], poly[:, (k + 1) % K]
-        ha, hb = h[:, k], h[:, (k + 1) % K]
-        keep = ha >= 0
-        out[rows[keep], count[keep]] = a[keep]
-        count += keep
-        cross = ((ha > 0) & (hb < 0)) | ((ha < 0) & (hb > 0))
-        t = np.where(cross, ha / np.where(cross, ha - hb, 1.0), 0.0)
-        out[rows[cross], count[cross]] = (a + t[:, None] * (b - a))[cross]
-        count += cross
-    empty = count == 0
-    out[empty, 0] = poly[empty, 0]
-    count[empty] = 1
-    last = out[rows, count - 1]
-    pad = np.arange(cap)[None] >= count[:, None]
-    out[pad] = np.broadcast_to(last[:, None], out.shape)[pad]
-    return out

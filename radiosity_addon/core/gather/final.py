@@ -70,10 +70,6 @@ BLOCK = 256
 #: 0.05 (1,200 rays per corner on average), 0.96% at 0.02 (2,700 rays).
 TARGET_ERROR = 0.05
 MAX_RAYS = 4096
-#: a point whose shading normal is tilted off its triangle's geometric normal by more than this
-#: (cosine; about 0.08 degrees) takes no reflected light from below the triangle's plane (Cycles'
-#: diffuse BSDF sampling, _below_plane); closer normals are the same plane
-TILT_COS = 1.0 - 1e-6
 
 
 class GatherRays(NamedTuple):
@@ -124,7 +120,7 @@ class Gather:
         self.rays_cast = 0
 
     def irradiance(self, points, normals, faces=None, seed=0, progress=None, workers=None, target_error=None,
-                   rays=None, return_details=False, geometric=None):
+                   rays=None, return_details=False):
         """(H (N,3) W/m^2, valid (N,) bool) at points (N,3) with unit normals (N,3). faces: (N,) face
         index of each point (-1 or None: a free point), which enables contact and side handling.
 
@@ -138,17 +134,10 @@ class Gather:
         (escaped rays count as infinitely far; 0 for a point touching another face, inf where every
         ray escaped: Ward's R, the distance over which the point's indirect light can change much),
         error (N,) the estimated standard error of H relative to it (as the adaptive passes use it:
-        about 3 times the true one; 0 where H is exact). geometric (N,3): the geometric normal of
-        the triangle each point is shaded on, where its (shading) normal is tilted off it (default:
-        its face's normal, or none for a free point): as in Cycles, no light reflected by other
-        surfaces arrives from below that triangle's plane, and the sky there only with its
-        multiple-importance weight (_below_plane); lamps are sampled as before."""
+        about 3 times the true one; 0 where H is exact)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-        if geometric is not None:
-            geometric = np.asarray(geometric, dtype=np.float64)
-            geometric = geometric / np.maximum(np.linalg.norm(geometric, axis=1, keepdims=True), 1e-300)
         N = len(x)
         f = np.full(N, -1, dtype=np.int64) if faces is None else np.asarray(faces, dtype=np.int64)
         H = np.zeros((N, 3))
@@ -167,8 +156,7 @@ class Gather:
                 # streams keyed by the points themselves: the same points give the same values in any
                 # call, and different batches never repeat one another's noise
                 rng = np.random.default_rng([seed, 17, level, zlib.crc32(x[idx].tobytes())])
-                g = None if geometric is None else geometric[idx]
-                H[idx], valid[idx], error[idx], scale[idx], c = self._block(x[idx], n[idx], f[idx], g, rng, K)
+                H[idx], valid[idx], error[idx], scale[idx], c = self._block(x[idx], n[idx], f[idx], rng, K)
                 counts.append(c)
                 return idx.size
 
@@ -187,14 +175,13 @@ class Gather:
         return (H, valid, scale, error) if return_details else (H, valid)
 
     # ------------------------------------------------------------------ one batch
-    def _block(self, x, n, f, g, rng, K):
+    def _block(self, x, n, f, rng, K):
         """Gather at points (m,3) with K rays each: (H (m,3), valid (m,), relative standard error
         (m,) of the ray part, distance scale (m,) m (irradiance(return_details)), rays cast). A point
         touching another face face to face reads the pocket's irradiance; the others gather
-        (_gather_free). g: geometric normals (m,3) or None (irradiance's `geometric`)."""
+        (_gather_free)."""
         m = len(x)
         side, lift = self._point_sides(n, f)
-        g = _tilted_planes(n, lift if g is None else g)
         pf, ps = self.contacts.partner(x, f, side)
         touching = pf >= 0
         H = np.zeros((m, 3))
@@ -206,8 +193,8 @@ class Gather:
         error, scale = np.zeros(m), np.zeros(m)
         if not free.size:
             return H, valid, error, scale, 0
-        H[free], valid[free], error[free], scale[free], cast = self._gather_free(
-            x[free], n[free], f[free], lift[free], None if g is None else g[free], rng, K)
+        H[free], valid[free], error[free], scale[free], cast = self._gather_free(x[free], n[free], f[free],
+                                                                                 lift[free], rng, K)
         return H, valid, error, scale, cast
 
     def _point_sides(self, n, f):
@@ -220,22 +207,19 @@ class Gather:
         lift = np.where(on_face[:, None], np.where(side[:, None] == 1, -fn, fn), n)   # geometric side normal
         return side, lift
 
-    def _gather_free(self, x, n, f, lift, g, rng, K):
+    def _gather_free(self, x, n, f, lift, rng, K):
         """Gather at points (m,3) that touch no face face to face (faces f, geometric normals lift),
         K rays each: (H (m,3), valid (m,), relative standard error (m,), distance scale (m,), rays
-        cast). g (m,3) or None: the planes below which no reflected light arrives (_tilted_planes). The random
+        cast). The random
         stream is drawn in this order: ray directions, near-side reads, near visibility, small
         emitters, lights."""
         o, rays = self._trace(x, n, lift, rng, K)
         K = rays.K
-        code, near_ff, te, ts = self.near_field.sides(x, n, lift, f, g)     # sorted (point, element, side)
+        code, near_ff, te, ts = self.near_field.sides(x, n, lift, f)     # sorted (point, element, side)
         rays = _into_touched(rays, te, ts, self.side_normal)
-        valid = np.bincount(rays.q[rays.lost], minlength=len(x)) <= BURIED * K
-        sky_weight = None
-        if g is not None:
-            rays, sky_weight = _below_plane(rays, n, g)
         ray_code, near, emitter, far = _kinds(rays, code, self.emitting_side)
-        Hf, n_far, s1, s2 = _far_mean(rays, far, ~(near | emitter), len(x), self._side_rows, self.sky, sky_weight)
+        Hf, n_far, s1, s2 = _far_mean(rays, far, ~(near | emitter), len(x), self._side_rows, self.sky)
+        valid = np.bincount(rays.q[rays.lost], minlength=len(x)) <= BURIED * K
         L = max(1, self.light_samples * K // self.gather_rays)    # light samples grow with the rays
         Hn, near_share, var_l, cast_near = self._near_light(x, n, o, rays, code, near_ff, ray_code, near, rng)
         cast_emitters = self._emitter_light(x, n, o, rng, L, Hn, near_share, var_l)
@@ -334,38 +318,6 @@ class Gather:
         return (mean, var, n >= MIN_HITS), cast
 
 
-def _tilted_planes(n, g):
-    """The geometric normals g (m,3) (turned to the side of the shading normals n) where some
-    point's shading normal is tilted off its plane by more than TILT_COS, with n in the rows that
-    are not (the same result there); None where none is (no plane to apply)."""
-    g = np.where((dot(n, g) < 0)[:, None], -g, g)
-    tilted = dot(n, g) < TILT_COS
-    if not tilted.any():
-        return None
-    return np.where(tilted[:, None], g, n)
-
-
-def _below_plane(rays, n, g):
-    """Cycles' diffuse reflection below a triangle's plane (g (m,3)) for a shading normal n (m,3)
-    tilted off it: a direction sampled from the BSDF there counts for nothing, so surfaces seen
-    there (indirect light) bring nothing; a light sampled there still counts, with its
-    multiple-importance weight p_l^2 / (p_l^2 + p_b^2), p_b = cos / pi the BSDF's density and p_l =
-    1 / (4 pi) a uniform world's. Returns the GatherRays with the rays below that hit a surface
-    made lost (nothing, and out of the near and far reads), and (R,) the sky's weight per ray
-    (None where no ray leaves below)."""
-    below = dot(rays.d, np.take(g, rays.q, axis=0)) <= 0
-    if not below.any():
-        return rays, None
-    he, hl = rays.e.copy(), rays.lost.copy()
-    hit = below & (he >= 0)
-    hl[hit] = True
-    weight = np.ones(len(he))
-    p_b = np.maximum(dot(rays.d[below], np.take(n, rays.q[below], axis=0)), 0.0) / np.pi
-    p_l = 1.0 / (4.0 * np.pi)
-    weight[below] = p_l * p_l / (p_l * p_l + p_b * p_b)
-    return rays._replace(lost=hl), weight
-
-
 def _harmonic_distance(rays, m):
     """(m,) m: K over the sum of 1/t of each point's rays that hit a surface (Ward's harmonic mean
     distance R; escaped and lost rays add nothing, so inf where none hit)."""
@@ -407,18 +359,17 @@ def _kinds(rays, code, emitting_side):
     return ray_code, near, emitter, hit & ~near
 
 
-def _far_mean(rays, far, counted, m, side_rows, sky, sky_weight=None):
+def _far_mean(rays, far, counted, m, side_rows, sky):
     """The mean over each point's `counted` rays (those that hit neither a near side nor a small
-    emitter) of what they bring: a far side's radiosity, pi L_sky for an escaped ray (times
-    sky_weight (R,), if given: _below_plane), 0 for a lost one. Returns (mean (m,3) W/m^2, rays
-    counted (m,), sum (m,) and sum of squares (m,) of their luminance). side_rows (2E,3): each
-    side's radiosity, row element * 2 + side; sky: L_sky (3,) W/(m^2 sr), or None."""
+    emitter) of what they bring: a far side's radiosity, pi L_sky for an escaped ray, 0 for a
+    lost one. Returns (mean (m,3) W/m^2, rays counted (m,), sum (m,) and sum of squares (m,)
+    of their luminance). side_rows (2E,3): each side's radiosity, row element * 2 + side; sky: L_sky
+    (3,) W/(m^2 sr), or None."""
     q = rays.q
     value = np.zeros((len(q), 3))                         # what each ray of the far part brings
     value[far] = np.take(side_rows, 2 * rays.e[far] + rays.s[far], axis=0)
     if sky is not None:
-        out = rays.e < 0
-        value[out] = np.pi * sky if sky_weight is None else np.pi * sky * sky_weight[out, None]
+        value[rays.e < 0] = np.pi * sky
     lum = value @ LUMINANCE
     n_far = np.bincount(q[counted], minlength=m)
     s1 = np.bincount(q[counted], weights=lum[counted], minlength=m)

@@ -9,7 +9,7 @@ a side: the cosine-weighted share of the point's hemisphere the side fills (dime
 """
 import numpy as np
 
-from ..formfactors.kernel import clip_below, point_to_polygon
+from ..formfactors.kernel import point_to_polygon
 from ..light.visibility import visible_ratio
 from ..rays.spatial import SphereIndex
 from ..util.arrays import dot
@@ -42,12 +42,11 @@ class NearField:
         self.index = SphereIndex(elements.centroid, factor * self.diameter)
 
     # ------------------------------------------------------------------ which sides are near
-    def sides(self, x, n=None, lift=None, faces=None, g=None):
+    def sides(self, x, n=None, lift=None, faces=None):
         """Sorted codes of the element sides near each point x (N,3) (the element's centroid within
         `factor` diameters) that face it, not edge-on, partly above its horizon (normals n), fill at
-        least min_ff of it, and are not small emitters; their form factors (None without n; g (N,3):
-        geometric normals, the sides counting only above their planes); and (N,) element (-1:
-        none) and side of an opaque side each point touches (touched)."""
+        least min_ff of it, and are not small emitters; their form factors (None without n); and (N,)
+        element (-1: none) and side of an opaque side each point touches (touched)."""
         el = self.elements
         q, e = self.index.within(x)
         # rows by np.take: 2-3x faster than fancy indexing for (n,3) rows, and it threads better
@@ -61,7 +60,7 @@ class NearField:
         ok = ~flat & ((h > 0) | self.has_back[e]) & ~self.emitting_side[e, s]
         F = None
         if n is not None and ok.any():
-            F = self._large_enough(ok, q, e, s, xq, d, h, n, g)
+            F = self._large_enough(ok, q, e, s, xq, d, h, n)
         code = q[ok] * (2 * len(el)) + e[ok] * 2 + s[ok]
         order = np.argsort(code)
         code = code[order]
@@ -72,7 +71,7 @@ class NearField:
         self._touched(x, n, lift, faces, q[flat], e[flat], te, ts)
         return code, F, te, ts
 
-    def _large_enough(self, ok, q, e, s, xq, d, h, n, g=None):
+    def _large_enough(self, ok, q, e, s, xq, d, h, n):
         """Form factors of the candidates `ok` (point q, element e, side s; xq the point, d its offset
         from the centroid, h its height over the plane) that fill at least min_ff of the point's
         hemisphere, in candidate order; the others are cleared from `ok` (in place)."""
@@ -93,7 +92,7 @@ class NearField:
         live = (top > 0) & (bound >= self.min_ff)
         ok[k[~live]] = False
         k, xk, nk, ck = k[live], xk[live], nk[live], ck[live]
-        F = self.form_factors(xk, nk, e[k], s[k], ck, None if g is None else np.take(g, q[k], axis=0))
+        F = self.form_factors(xk, nk, e[k], s[k], ck)
         ok[k[F < self.min_ff]] = False
         return F[F >= self.min_ff]
 
@@ -121,15 +120,12 @@ class NearField:
             te[q[inside]], ts[q[inside]] = e[inside], s[inside]
 
     # ------------------------------------------------------------------ what they bring
-    def form_factors(self, x, n, e, s, corners=None, g=None):
+    def form_factors(self, x, n, e, s, corners=None):
         """(m,) exact unoccluded form factors from points x (m,3), normals n to element sides (e, s);
-        corners: the elements' corners (m,4,3) if already at hand (changed here); g (m,3): the
-        points' geometric normals, where only the part above their planes counts (None: none)."""
+        corners: the elements' corners (m,4,3) if already at hand (changed here)."""
         corners = self.elements.corners[e] if corners is None else corners
         back = s == 1
         corners[back] = corners[back][:, ::-1]
-        if g is not None:
-            corners = clip_below(corners, x, g)
         return point_to_polygon(x, n, corners, self.side_normal[e, s])
 
     def light(self, x, n, o, key, rng, samples, seen_B, F):

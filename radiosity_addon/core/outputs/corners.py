@@ -33,12 +33,6 @@ PULL_EPS = 8.0
 #: where its rays start behind its own triangle (the old value; Suzanne's flat corners read dark)
 UNDER_TOL = 1e-6
 RETRY = (0.25, 0.6)
-#: corners of one vertex and normal share a gather point unless their normal is tilted off their
-#: triangles so far that the share of the hemisphere below a triangle's plane, (1 - n.g) / 2,
-#: exceeds this (about 11.5 degrees): Cycles bakes each corner on its own triangle, where no
-#: reflected light comes from below that plane, so such corners of one vertex differ (at 0.2%, 5
-#: degrees, the split also reached the fine meshes, whose creases then read some points dark)
-SPLIT_CUT = 0.01
 #: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
 #: from a corner to its face's centre
 PROBE_DIRECTIONS = np.array([(np.cos(a) * np.sin(e), np.sin(a) * np.sin(e), np.cos(e))
@@ -104,12 +98,6 @@ def gather_points(mesh, eps, flip=False, probe=None):
     step = np.minimum(PULL_EPS * eps, 0.5 * dist)
     own = pos + (step / np.maximum(dist, 1e-300))[:, None] * toward
     cols = [mesh.corner_vertex, *np.round(n * 1e5).astype(np.int64).T]
-    if mesh.corner_face_normal is not None:
-        # corners whose normal is tilted off their triangles by more than SPLIT_CUT lose different
-        # shares of their hemisphere below their triangles' planes (point_planes): one point each
-        g = mesh.corner_face_normal * np.sign(np.einsum("ij,ij->i", mesh.corner_face_normal, n))[:, None]
-        split = (1.0 - np.einsum("ij,ij->i", g, n)) / 2 > SPLIT_CUT
-        cols += list(np.where(split[:, None], np.round(g * 1e5), 0).astype(np.int64).T)
     if probe is not None:
         cols.append(probe(own, n, PROBE_REACH * dist))
     key = row_ids(*cols)
@@ -127,21 +115,6 @@ def gather_points(mesh, eps, flip=False, probe=None):
     order = np.lexsort((d2, key))
     first = order[np.searchsorted(key[order], np.arange(G))]
     return key, points, nrm, mesh.corner_poly[first], mean(c) - points
-
-
-def point_planes(mesh, key, flip=False):
-    """(G,3) the geometric normal each gather point (keys from gather_points) is shaded with: the
-    mean of its corners' triangle normals (CornerMesh.corner_face_normal), each turned to the side
-    its corner's normal (reversed where flip) points to; None without corner_face_normal. Where a
-    smooth normal is tilted off its triangle, Cycles takes no reflected light from below the
-    triangle's plane, and neither does the gather then (Result.irradiance_at's `geometric`)."""
-    if mesh.corner_face_normal is None or not len(key):
-        return None
-    n = np.where(np.asarray(flip, dtype=bool).reshape(-1, 1), -mesh.corner_normal, mesh.corner_normal)
-    g = mesh.corner_face_normal * np.sign(np.einsum("ij,ij->i", mesh.corner_face_normal, n))[:, None]
-    G = int(key.max()) + 1
-    out = np.stack([np.bincount(key, weights=g[:, c], minlength=G) for c in range(3)], axis=1)
-    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-300)
 
 
 def probe_signature(rays, points, normals, reach):
@@ -182,15 +155,14 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
     key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
                                             lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
     f = mesh.poly_face[poly]
-    g = point_planes(mesh, key, flip)
     H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error,
-                                    rays=rays, geometric=g)
+                                    rays=rays)
     for frac in RETRY:
         bad = np.flatnonzero(~valid)
         if not bad.size:
             break
         h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True,
-                                     target_error=target_error, rays=rays, geometric=None if g is None else g[bad])
+                                     target_error=target_error, rays=rays)
         H[bad[ok]], valid[bad[ok]] = h[ok], True
     # the irradiance is shared by a gather point's corners; each corner reflects it with its own
     # polygon's material (corners at a material border share a point, not a colour)

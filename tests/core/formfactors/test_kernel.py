@@ -3,7 +3,7 @@ clipping at the receiver's tangent plane."""
 import numpy as np
 import pytest
 
-from radiosity_addon.core.formfactors.kernel import clip_below, point_to_polygon
+from radiosity_addon.core.formfactors.kernel import point_to_polygon
 from tests.support.builders import square
 
 
@@ -38,26 +38,3 @@ def test_point_to_polygon_clips_polygon_crossing_the_tangent_plane():
     assert point_to_polygon(x, n, through, -nrm)[0] == 0.0
     below = above - np.array([0, 0, 1.0])
     assert point_to_polygon(x, n, below, nrm)[0] == 0.0
-
-
-def test_clip_below_keeps_the_part_above_a_second_plane():
-    """clip_below cuts a polygon at a plane through the receiver other than its tangent plane (a
-    triangle's, under a tilted smooth normal): the same wall cut at z = 0.3 by a plane through x,
-    tilted about the x axis, equals the wall built above that cut; a polygon wholly below gives 0,
-    wholly above is unchanged, and a corner lying on the plane adds no corner."""
-    x = np.array([[0.5, 0.5, 0.0]])
-    n = np.array([[0, 0, 1.0]])
-    nrm = np.array([[-1.0, 0, 0]])
-    wall = np.array([[(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)]], float)
-    g = np.array([[0.0, 0.0, 1.0]]) + np.array([[0.0, -0.3 / 0.5, 0.0]])   # plane z = 0.6 (y - 0.5)
-    g /= np.linalg.norm(g)
-    # where the plane meets the wall x = 1: z = 0.6 (y - 0.5), from (1, 0.5, 0) to (1, 1, 0.3)
-    above = np.array([[(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0.3), (1, 0.5, 0.0)]], float)
-    got = point_to_polygon(x, n, clip_below(wall, x, g), nrm)
-    assert got[0] == pytest.approx(point_to_polygon(x, n, above, nrm)[0], rel=1e-12)
-    assert point_to_polygon(x, n, clip_below(wall, x, -np.array([[1.0, 0, 0]])), nrm)[0] == 0.0
-    assert point_to_polygon(x, n, clip_below(wall, x, np.array([[1.0, 0, 0]])), nrm)[0] == pytest.approx(
-        point_to_polygon(x, n, wall, nrm)[0], rel=1e-12)
-    on = np.array([[(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 0.5, 0.0)]], float)       # its last corner on the plane
-    assert (np.einsum("nkj,nj->nk", clip_below(on, x, g) - x[:, None], g) >= -1e-12).all()
-    assert len(np.unique(clip_below(on, x, g)[0].round(12), axis=0)) == 4
