@@ -89,9 +89,15 @@ class Result:
                 state.ensure_rays(self.scene, self.elements)
             lay = self.layout
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
-            if state.contacts is not None:
-                side_b[covered_sides(self.elements, state.contacts)] = 0.0
-            emitters, _ = bright_emitters(self.scene, self.elements, lay, state.contacts)
+            emitters, is_light = bright_emitters(self.scene, self.elements, lay, state.contacts)
+            if state.contacts is not None and is_light.any():
+                # a lamp's side in a contact is dark to the rays too (one that reports it has met the
+                # other surface, at the same distance); only lamps' sides are checked: cheap, and a
+                # covered side of another surface brings its own patch's light, close to the contact's
+                member = is_light[lay.member_patch]
+                e, s = lay.members[member, 0], lay.members[member, 1]
+                cover = covered_sides(self.elements, state.contacts, e, s)
+                side_b[e[cover], s[cover]] = 0.0
             emitters = bright_for_gather(emitters, lay, self.radiosity)
             sky = [l.radiance for l in self.scene.lights if isinstance(l, Sky)]
             near = NearRadiosity(self.scene, self.elements, lay, side_b,

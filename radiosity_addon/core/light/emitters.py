@@ -67,12 +67,13 @@ class Emitter:
                      sides=self.sides)
         return em, mean[None]
 
-    def planes(self):
+    def planes(self, limit=None):
         """The emitter split by plane: one Emitter per set of polygons with one normal and one plane
         (within 1e-9 and 1e-7 of its extent), in order of first appearance, each keeping its
         sides and patches. A box-shaped lamp gives six, each of which merged() can make one
         polygon; its visible fraction is then sampled per plane (a point sees a box's faces with
-        different form factors, so one pattern over the whole area would weigh them wrongly)."""
+        different form factors, so one pattern over the whole area would weigh them wrongly).
+        None if there are more than `limit` planes (a curved mesh: nothing is built)."""
         if len(self.polygons) <= 1:
             return [self]
         span = max(float(np.ptp(self.polygons.reshape(-1, 3), axis=0).max()), 1e-300)
@@ -80,6 +81,8 @@ class Emitter:
         keys = np.column_stack([np.round(self.normals * 1e9), np.round(offset / span * 1e7)]).astype(np.int64)
         _, first, group = np.unique(keys, axis=0, return_index=True, return_inverse=True)
         group = np.asarray(group).reshape(-1)
+        if limit is not None and len(first) > limit:
+            return None
         if len(first) == 1:
             return [self]
         out = []

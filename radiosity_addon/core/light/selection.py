@@ -16,6 +16,13 @@ MAX_POLYGONS = 64
 #: an emitter of at most this many patches gets an exact form-factor column to each of them; a larger
 #: one the exact column to the whole emitter, shared among its patches (_split_by_kernel)
 EXACT_PATCHES = 16
+#: a bright lamp (BRIGHT) in at most this many planes (a neon tube, a panel glowing on both sides) is
+#: sampled plane by plane and side by side, one visibility pattern each; others are one emitter as
+#: before, which merged() makes one polygon only when coplanar and facing one way. (Split for every small emitting region, a furnace's glowing boxes,
+#: columns and its two-sided rug became lamps: the furnished room's furnace took 397 s and 4.6 GB
+#: with 1% errors instead of 61 s and 1.6 GB; a curved lamp of many planes would cost a visibility
+#: pattern per plane.)
+MAX_PLANES = 8
 #: the exitance (luminance) above which a large emitter counts as a light, in scene-mean exitances;
 #: in the gather: the radiosity above which an emitter's light is computed exactly, in scene means
 BRIGHT = 4.0
@@ -33,7 +40,7 @@ def bright_emitters(scene, elements, patches, contacts=None):
     curved mesh) stays in the form factors too: its exact form factor would cost that many contour
     integrals at every point. One Emitter per plane of a region (Emitter.planes: a box-shaped
     lamp is six, each one polygon after merging; MAX_POLYGONS counts the merged polygons of all
-    of them). contacts (scene.contacts.Contacts, or None): element sides wholly in a contact
+    of them), for regions of at most MAX_PLANES planes. contacts (scene.contacts.Contacts, or None): element sides wholly in a contact
     (scene.contacts.covered_sides) are left out of the emitters (they light only the pocket). Returns (emitters, is_light (P,) bool)."""
     E, A = patches.emission, patches.area
     emits = E.max(axis=1) > 0
@@ -53,7 +60,7 @@ def bright_emitters(scene, elements, patches, contacts=None):
         # a side lying on another surface (a neon tube's back on the wall) emits into the contact
         # only: sampled as a light, its points in the other surface's plane would light what lies
         # behind that surface
-        free = ~covered_sides(elements, contacts)[e, s]
+        free = ~covered_sides(elements, contacts, e, s)
         e, s, p = e[free], s[free], p[free]
     emitters = []
     for g in np.unique(face_region[elements.face[e]]):
@@ -63,12 +70,27 @@ def bright_emitters(scene, elements, patches, contacts=None):
         corners[back] = corners[back][:, ::-1]
         normal = np.where(back[:, None], -elements.normal[e[k]], elements.normal[e[k]])
         em = Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k])
-        planes = em.planes()
+        planes = [em]
+        if bright[g]:              # a lamp in a few planes (a neon tube, a panel lit both sides): by plane
+            split = em.planes(2 * MAX_PLANES)
+            if split is not None and _geometric_planes(split) <= MAX_PLANES:
+                planes = split
         if sum(len(part.merged()[0].polygons) for part in planes) > MAX_POLYGONS:
             is_light[p[k]] = False
             continue
         emitters.extend(planes)
     return emitters, is_light
+
+
+def _geometric_planes(planes):
+    """How many distinct planes, either side, the oriented planes (Emitters of Emitter.planes) lie in."""
+    n = np.array([p.normals[0] for p in planes])
+    d = np.array([p.polygons[0, 0] @ p.normals[0] for p in planes])
+    flip = np.where(np.abs(n[:, 0]) > 1e-9, np.sign(n[:, 0]), np.where(np.abs(n[:, 1]) > 1e-9, np.sign(n[:, 1]),
+                                                                    np.sign(n[:, 2])))
+    span = max(float(np.ptp(np.concatenate([p.polygons.reshape(-1, 3) for p in planes]), axis=0).max()), 1e-300)
+    keys = np.column_stack([np.round(n * flip[:, None] * 1e9), np.round(d * flip / span * 1e7)]).astype(np.int64)
+    return len(np.unique(keys, axis=0))
 
 
 def bright_for_gather(emitters, patches, radiosity):

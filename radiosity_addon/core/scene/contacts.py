@@ -11,7 +11,8 @@ grouped by plane, hashed on a 2-D grid in that plane, and candidate triangle pai
 against each other (Sutherland-Hodgman); overlaps of positive area become contact pieces.
 
 Contacts.partner(points, faces, sides) -> (partner face, partner side) per point, -1 where the
-point touches nothing. covered_sides(elements, contacts) -> (E,2) the element sides a contact covers.
+point touches nothing. covered_sides(elements, contacts, e, s) -> (m,) bool: which of the element
+sides (e, s) a contact covers.
 """
 import numpy as np
 
@@ -272,24 +273,40 @@ class Contacts:
 
 #: covered_sides tests an element's corners this share of the way towards its centroid
 COVER_INSET = 0.01
+#: covered_sides queries at most about this many (point, contact piece) pairs at once (a floor under
+#: a rug has thousands of pieces per face: all its elements at once would take tens of GB)
+COVER_PAIRS = 1 << 21
 
 
-def covered_sides(elements, contacts):
-    """(E,2) bool: element sides wholly in contact (their centroid and their corners, moved
-    COVER_INSET towards it, lie in contact pieces: a neon tube's back on the wall, the floor under
-    a standing box). Another surface covers such a side: no ray can reach it, and one that reports
-    it (the two surfaces are hit at the same distance) has met the partner."""
-    E = len(elements.face)
-    out = np.zeros((E, 2), dtype=bool)
-    if not len(contacts) or E == 0:
+def covered_sides(elements, contacts, e, s):
+    """(m,) bool for the element sides (e (m,), s (m,)): wholly in contact (their centroid and their
+    corners, moved COVER_INSET towards it, lie in contact pieces: a neon tube's back on the wall, the
+    floor under a standing box). Another surface covers such a side: no ray can reach it, and one
+    that reports it (the two surfaces are hit at the same distance) has met the partner. Points are
+    queried in chunks of about COVER_PAIRS (point, piece) pairs."""
+    e, s = np.asarray(e, dtype=np.int64), np.asarray(s, dtype=np.int64)
+    out = np.zeros(len(e), dtype=bool)
+    if not len(contacts) or not len(e):
         return out
-    c = elements.centroid[:, None]
-    pts = np.concatenate([c, elements.corners + COVER_INSET * (c - elements.corners)], axis=1)    # (E,5,3)
-    k = pts.shape[1]
-    faces = np.repeat(elements.face, k)
-    for side in (0, 1):
-        hit = contacts.partner(pts.reshape(-1, 3), faces, np.full(E * k, side))[0] >= 0
-        out[:, side] = hit.reshape(E, k).all(axis=1)
+    face = elements.face[e]
+    key = face * 2 + s
+    pieces = contacts._first[key + 1] - contacts._first[key]
+    todo = np.flatnonzero(pieces > 0)                   # sides whose face side has contact pieces
+    if not todo.size:
+        return out
+    k = 5                                                   # the centroid and four corners
+    cum = np.cumsum(pieces[todo] * k)
+    start = 0
+    while start < len(todo):
+        limit = (cum[start - 1] if start else 0) + COVER_PAIRS
+        stop = max(start + 1, int(np.searchsorted(cum, limit, side="right")))
+        part = todo[start:stop]
+        c = elements.centroid[e[part]][:, None]
+        corners = elements.corners[e[part]]
+        pts = np.concatenate([c, corners + COVER_INSET * (c - corners)], axis=1)              # (m,5,3)
+        hit = contacts.partner(pts.reshape(-1, 3), np.repeat(face[part], k), np.repeat(s[part], k))[0] >= 0
+        out[part] = hit.reshape(len(part), k).all(axis=1)
+        start = stop
     return out
 
 

@@ -162,5 +162,7 @@ def test_a_lamp_against_a_wall_lights_nothing_behind_it():
         1.05, 1.45, 32), np.zeros(32)])
     up = np.tile([0.0, 0.0, 1.0], (32, 1))
     assert np.abs(res.irradiance_at(behind, up)).max() == 0.0
-    floor_behind = (res.patches.face < 36) & (res.patches.centroid[:, 1] > 1.0)     # and the solve's patches
-    assert floor_behind.any() and np.abs(res.radiosity[floor_behind]).max() == 0.0
+    # and the solve's patches (a patch of elements on both sides of the wall's foot may take a trace)
+    floor = res.patches.face < 36
+    behind_B = res.radiosity[floor & (res.patches.centroid[:, 1] > 1.0)]
+    assert len(behind_B) and np.abs(behind_B).max() < 1e-3 * res.radiosity[floor].max()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from radiosity_addon.core.scene.contacts import Contacts, _accept_boxes, _ccw, _inside_convex, polygon_area
-from tests.support.builders import SceneBuilder
+from tests.support.builders import SceneBuilder, furnace_scene
 
 
 def test_contacts_cover_exactly_the_footprint():
@@ -46,3 +46,29 @@ def test_contact_boxes_hold_every_point_the_convex_test_accepts():
     ok = _inside_convex(poly[i], cnt[i], u, v, tol)
     inside_box = (u >= box[i, 0]) & (u <= box[i, 1]) & (v >= box[i, 2]) & (v <= box[i, 3])
     assert ok.sum() > 1000 and (inside_box | ~ok).all()
+
+
+def test_covered_sides_are_the_element_sides_wholly_in_a_contact_in_any_chunking(monkeypatch):
+    """The furnace scene's box stands on the floor: the box's bottom elements and the floor's
+    elements wholly under it are covered, elements beside it are not; querying in chunks of a few
+    (point, piece) pairs (COVER_PAIRS, which keeps a floor under a rug within memory) gives the same."""
+    from radiosity_addon.core import bake
+    from radiosity_addon.core.scene import contacts as C
+    scene = furnace_scene()
+    res = bake(scene, patch_size=0.1)
+    el = res.elements
+    e = np.repeat(np.arange(len(el.face)), 2)
+    s = np.tile([0, 1], len(el.face))
+    full = C.covered_sides(el, res._state.contacts, e, s)
+    c = el.centroid[e]
+    box_bottom = (np.abs(c[:, 2]) < 1e-9) & (c[:, 0] > 0.3) & (c[:, 0] < 0.8) & (c[:, 1] > 0.3) & (c[:, 1] < 0.8)
+    lo, hi = el.corners[e].min(axis=1), el.corners[e].max(axis=1)
+    under = box_bottom & (lo[:, 0] >= 0.3 - 1e-9) & (hi[:, 0] <= 0.8 + 1e-9) & (lo[:, 1] >= 0.3 - 1e-9) & (hi[:, 1] <= 0.8 + 1e-9)
+    front = s == 0                                                      # (the faces here are one-sided)
+    up = el.normal[e][:, 2]
+    assert full[under & front & (up > 0.5)].all() and full[under & front & (up < -0.5)].all()  # floor, box bottom
+    assert (under & front & (up > 0.5)).any() and (under & front & (up < -0.5)).any()
+    beside = (np.abs(c[:, 2]) < 1e-9) & ((lo[:, 0] > 0.8 + 1e-9) | (hi[:, 0] < 0.3 - 1e-9))
+    assert beside.any() and not full[beside].any()
+    monkeypatch.setattr(C, "COVER_PAIRS", 7)
+    assert np.array_equal(C.covered_sides(el, res._state.contacts, e, s), full)
