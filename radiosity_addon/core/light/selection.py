@@ -56,30 +56,43 @@ def bright_emitters(scene, elements, patches, contacts=None):
     mp = patches.member_patch
     sel = is_light[mp]
     e, s, p = patches.members[sel, 0], patches.members[sel, 1], mp[sel]
-    if contacts is not None and len(e):
-        # a side lying on another surface (a neon tube's back on the wall) emits into the contact
-        # only: sampled as a light, its points in the other surface's plane would light what lies
-        # behind that surface
-        free = ~covered_sides(elements, contacts, e, s)
-        e, s, p = e[free], s[free], p[free]
     emitters = []
     for g in np.unique(face_region[elements.face[e]]):
-        k = face_region[elements.face[e]] == g
-        corners = elements.corners[e[k]].copy()
-        back = s[k] == 1
-        corners[back] = corners[back][:, ::-1]
-        normal = np.where(back[:, None], -elements.normal[e[k]], elements.normal[e[k]])
-        em = Emitter(corners, normal, E[p[k]], sides=np.stack([e[k], s[k]], axis=1), patch=p[k])
-        planes = [em]
-        if bright[g]:              # a lamp in a few planes (a neon tube, a panel lit both sides): by plane
-            split = em.planes(2 * MAX_PLANES)
-            if split is not None and _geometric_planes(split) <= MAX_PLANES:
-                planes = split
-        if sum(len(part.merged()[0].polygons) for part in planes) > MAX_POLYGONS:
+        k = np.flatnonzero(face_region[elements.face[e]] == g)
+        planes = _region_lamp(elements, E, e[k], s[k], p[k], bright[g])
+        if planes is None:
             is_light[p[k]] = False
             continue
-        emitters.extend(planes)
+        if contacts is not None:
+            # a side lying on another surface (a neon tube's back on the wall) emits into the contact
+            # only: sampled as a light, its points in the other surface's plane would light what lies
+            # behind that surface (checked for the lamps only: a furnace's glowing rug has thousands
+            # of contact pieces)
+            free = ~covered_sides(elements, contacts, e[k], s[k])
+            if not free.all():
+                k = k[free]
+                planes = _region_lamp(elements, E, e[k], s[k], p[k], bright[g]) if k.size else []
+        emitters.extend(planes or [])
     return emitters, is_light
+
+
+def _region_lamp(elements, E, e, s, p, bright):
+    """The Emitters of one emitting region's element sides (e, s; patches p), or None where it is no
+    lamp (more than MAX_POLYGONS merged polygons): one per plane and side for a bright region in at
+    most MAX_PLANES planes, else one."""
+    corners = elements.corners[e].copy()
+    back = s == 1
+    corners[back] = corners[back][:, ::-1]
+    normal = np.where(back[:, None], -elements.normal[e], elements.normal[e])
+    em = Emitter(corners, normal, E[p], sides=np.stack([e, s], axis=1), patch=p)
+    planes = [em]
+    if bright:                     # a lamp in a few planes (a neon tube, a panel lit both sides): by plane
+        split = em.planes(2 * MAX_PLANES)
+        if split is not None and _geometric_planes(split) <= MAX_PLANES:
+            planes = split
+    if sum(len(part.merged()[0].polygons) for part in planes) > MAX_POLYGONS:
+        return None
+    return planes
 
 
 def _geometric_planes(planes):
