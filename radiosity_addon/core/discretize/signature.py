@@ -40,9 +40,7 @@ def light_signature(scene, elements, rays, size, seed=0):
     x = elements.centroid[e]
     n = side_normals(elements)[e, s]
     o = x + rays.eps * n
-    # each lamp as one convex polygon where it tiles one: a tessellated panel's (or a rug's, in a
-    # furnace) thousands of tiles would otherwise be contour-integrated at every probe point
-    emitters = [em.merged()[0] for em in bright_emitters(scene, elements, single(scene, elements))[0]]
+    emitters, _ = bright_emitters(scene, elements, single(scene, elements))
     lights = [light for light in scene.lights if not isinstance(light, Sky)]
     sky = any(isinstance(light, Sky) for light in scene.lights)
     lum = np.zeros(len(e))
