@@ -18,7 +18,6 @@ from .gather.near import NearRadiosity
 from .light.selection import bright_emitters, bright_for_gather
 from .light.sources import Sky
 from .progress import Progress
-from .scene.contacts import covered_sides
 from .scene.scene import Scene
 from .solution import light_and_solve
 
@@ -90,14 +89,15 @@ class Result:
             lay = self.layout
             side_b = np.where((lay.side_patch >= 0)[..., None], self.radiosity[np.maximum(lay.side_patch, 0)], 0.0)
             emitters, is_light = bright_emitters(self.scene, self.elements, lay, state.contacts)
-            if state.contacts is not None and is_light.any():
-                # a lamp's side in a contact is dark to the rays too (one that reports it has met the
-                # other surface, at the same distance); only lamps' sides are checked: cheap, and a
-                # covered side of another surface brings its own patch's light, close to the contact's
-                member = is_light[lay.member_patch]
-                e, s = lay.members[member, 0], lay.members[member, 1]
-                cover = covered_sides(self.elements, state.contacts, e, s)
-                side_b[e[cover], s[cover]] = 0.0
+            # a lamp's side left out of its emitters lies in a contact (bright_emitters): dark to the
+            # rays too, since one that reports it has met the other surface at the same distance
+            member = is_light[lay.member_patch]
+            e, s = lay.members[member, 0], lay.members[member, 1]
+            lamp = np.zeros((len(self.elements.face), 2), dtype=bool)
+            for em in emitters:
+                lamp[em.sides[:, 0], em.sides[:, 1]] = True
+            cover = ~lamp[e, s]
+            side_b[e[cover], s[cover]] = 0.0
             emitters = bright_for_gather(emitters, lay, self.radiosity)
             sky = [l.radiance for l in self.scene.lights if isinstance(l, Sky)]
             near = NearRadiosity(self.scene, self.elements, lay, side_b,

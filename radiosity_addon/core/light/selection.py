@@ -17,11 +17,10 @@ MAX_POLYGONS = 64
 #: one the exact column to the whole emitter, shared among its patches (_split_by_kernel)
 EXACT_PATCHES = 16
 #: a bright lamp (BRIGHT) in at most this many planes (a neon tube, a panel glowing on both sides) is
-#: sampled plane by plane and side by side, one visibility pattern each; others are one emitter as
-#: before, which merged() makes one polygon only when coplanar and facing one way. (Split for every small emitting region, a furnace's glowing boxes,
-#: columns and its two-sided rug became lamps: the furnished room's furnace took 397 s and 4.6 GB
-#: with 1% errors instead of 61 s and 1.6 GB; a curved lamp of many planes would cost a visibility
-#: pattern per plane.)
+#: sampled plane by plane and side by side, one visibility pattern each. Other emitting regions are
+#: one emitter, which merged() makes one polygon only when coplanar and facing one way: split, a
+#: furnace's small glowing boxes and rugs would all become lamps, and a curved lamp of many planes
+#: would cost a visibility pattern per plane.
 MAX_PLANES = 8
 #: the exitance (luminance) above which a large emitter counts as a light, in scene-mean exitances;
 #: in the gather: the radiosity above which an emitter's light is computed exactly, in scene means
@@ -38,10 +37,12 @@ def bright_emitters(scene, elements, patches, contacts=None):
     stays in the form factors. Relighting keeps the form factors, so results stay linear in the
     emission whichever emitters were chosen. A region of more than MAX_POLYGONS pieces (a glowing
     curved mesh) stays in the form factors too: its exact form factor would cost that many contour
-    integrals at every point. One Emitter per plane of a region (Emitter.planes: a box-shaped
-    lamp is six, each one polygon after merging; MAX_POLYGONS counts the merged polygons of all
-    of them), for regions of at most MAX_PLANES planes. contacts (scene.contacts.Contacts, or None): element sides wholly in a contact
-    (scene.contacts.covered_sides) are left out of the emitters (they light only the pocket). Returns (emitters, is_light (P,) bool)."""
+    integrals at every point. A bright region in at most MAX_PLANES planes gives one Emitter per
+    plane and side (Emitter.planes: a box-shaped lamp is six, each one polygon after merging;
+    MAX_POLYGONS counts the merged polygons of all of them), any other region one. contacts
+    (scene.contacts.Contacts, or None): a lamp's element sides wholly in a contact
+    (scene.contacts.covered_sides) are left out of its emitters (they light only the pocket; their
+    patches stay in is_light). Returns (emitters, is_light (P,) bool)."""
     E, A = patches.emission, patches.area
     emits = E.max(axis=1) > 0
     face_region = regions(scene)

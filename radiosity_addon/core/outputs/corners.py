@@ -29,8 +29,8 @@ PULL_EPS = 8.0
 #: a corner's point moves in its triangle's plane (CornerMesh.corner_face_normal) where moving in the
 #: tangent plane would go under the triangle at more than this slope (rounding, not under). Any real
 #: slope counts: a flat-shaded non-planar quad's corners carry the polygon's normal, a degree or so
-#: off their triangle's, and at a slope of 0.02 a point 8 epsilons in sinks 0.16 epsilons under it,
-#: where its rays start behind its own triangle (the old value; Suzanne's flat corners read dark)
+#: off their triangle's, and a point 8 epsilons in at a slope of 0.02 would sink 0.16 epsilons under
+#: it, where its rays start behind its own triangle
 UNDER_TOL = 1e-6
 RETRY = (0.25, 0.6)
 #: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
