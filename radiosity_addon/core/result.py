@@ -15,16 +15,21 @@ from .discretize.patchset import PatchSet, face_side_means
 from .errors import InvalidScene
 from .gather.final import Gather
 from .gather.near import NearRadiosity
-from .light.selection import bright_emitters, bright_for_gather
+from .light.selection import BRIGHT, bright_emitters, bright_for_gather
 from .light.sources import Sky
 from .progress import Progress
 from .scene.scene import Scene
 from .solution import light_and_solve
+from .util.colour import LUMINANCE
 
-#: Sky rays (a 3 x 3 stratified grid) at each point where a gather ray reads a near side
-#: (gather.near.NearRadiosity): the share of the sky it sees is read there, not averaged over the side's
-#: patch (0: only the direct light is read there)
-NEAR_SKY_RAYS = 9
+#: Rays (a 4 x 4 stratified grid) at each point where a gather ray reads a near side
+#: (gather.near.NearRadiosity): the share of the sky it sees and the light of the other surfaces are
+#: read there, not averaged over the side's patch (0: only the direct light is read there). 9 rays
+#: read the foot of a glowing wall (tests/core/gather/test_near.py) at 3-4% rms, 16 at 1.4%
+NEAR_RAYS = 16
+#: the other surfaces' light counts as the same everywhere (no correction at near points) when the
+#: radiosities that rays can meet differ by at most this share of the largest
+UNIFORM = 1e-3
 
 
 class Result:
@@ -100,14 +105,42 @@ class Result:
             side_b[e[cover], s[cover]] = 0.0
             emitters = bright_for_gather(emitters, lay, self.radiosity)
             sky = [l.radiance for l in self.scene.lights if isinstance(l, Sky)]
+            patch_indirect, hit_value = self._indirect(emitters, side_b)
             near = NearRadiosity(self.scene, self.elements, lay, side_b,
                                  [l for l in self.scene.lights if not isinstance(l, Sky)], emitters,
                                  self._direct_without_sky(emitters), state.rays, sky=sky[0] if sky else None,
-                                 patch_sky=state.escaped, sky_rays=NEAR_SKY_RAYS)
+                                 patch_sky=state.escaped, sky_rays=NEAR_RAYS, patch_indirect=patch_indirect,
+                                 hit_value=hit_value)
             self._gather = Gather(self.scene, self.elements, state.rays, state.contacts, side_b,
                                   self.scene.lights, emitters, state.gather_rays, state.gather_light_samples,
                                   state.gather_error, near=near)
         return self._gather
+
+    def _indirect(self, emitters, side_b):
+        """(patch_indirect (P,3), hit_value (E,2,3)) for NearRadiosity: what a ray reaching an element
+        side brings besides the lights and small emitters (the side's radiosity less the small
+        emitters' emission, which the direct light holds, and less the emission of emitters too
+        bright for a few rays to read), and each patch's irradiance from it in the solve. (None,
+        None) where every side brings the same (a furnace): the light of the other surfaces is then
+        the same at every point."""
+        lay = self.layout
+        B = self.radiosity.copy()
+        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
+        # and the emitters too bright for a few rays to read (a glowing bulb of many pieces, no lamp):
+        # their own light stays the patch's
+        lum = self.emission @ LUMINANCE
+        A = self.layout.area
+        bright = lum > BRIGHT * float((A * lum).sum() / max(A.sum(), 1e-300))
+        cols = np.union1d(cols, np.flatnonzero(bright))
+        B[cols] -= self.emission[cols]
+        B = np.maximum(B, 0.0)
+        has = lay.side_patch >= 0
+        hit_value = np.where(has[..., None], B[np.maximum(lay.side_patch, 0)], 0.0)
+        hit_value[(side_b == 0.0).all(axis=-1)] = 0.0          # the covered lamp sides: dark
+        seen = hit_value[has]
+        if not seen.size or np.ptp(seen, axis=0).max() <= UNIFORM * max(seen.max(), 1e-300):
+            return None, None
+        return self.transport.matvec(B), hit_value
 
     def _direct_without_sky(self, emitters):
         """(P,3) W/m^2 each patch received from lights and small emitters in the solve (no sky)."""

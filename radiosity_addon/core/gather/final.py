@@ -60,6 +60,11 @@ MIN_HITS = 4
 TOUCH_COS = 0.99
 #: near-side reads per side at the first pass (MAX_READS x rays / gather_rays at a refined pass)
 MAX_READS = 8
+#: a near side read where the rays hit it also has the sky and the other surfaces read there
+#: (NearRadiosity's hemisphere rays) when at least this share of the point's rays hit it: the sides
+#: that fill much of the hemisphere (the walls at a crease, the floor under a resting ball); on
+#: smaller ones the change of that light across the side hardly moves the point's value
+WIDE_SHARE = 0.05
 #: points per batch at the first pass (batches run in threads: an object of a few hundred gather
 #: points still uses every core)
 BLOCK = 256
@@ -258,7 +263,7 @@ class Gather:
         if len(key):
             K = rays.K
             seen_B, c = self._near_radiosity(code, ray_code, near, rays.origin, rays.d, rays.t, rays.e, rays.s, rng,
-                                             MAX_READS * K // self.gather_rays)
+                                             MAX_READS * K // self.gather_rays, K)
             cast += c
             Hn, near_share, v, c = self.near_field.light(x, n, o, key, rng,
                                                          max(1, NEAR_SAMPLES * K // self.gather_rays), seen_B, near_ff)
@@ -283,12 +288,14 @@ class Gather:
                 near_share[live] += Fk[live].sum(axis=1) * frac
         return cast
 
-    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng, reads=MAX_READS):
+    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng, reads=MAX_READS, K=None):
         """For each near side (sorted `code`), the mean radiosity at the points where the gather's
         rays hit it (NearRadiosity: the patch's value corrected by the direct light there), its
         variance as an estimate of the side's kernel-weighted radiosity (the rays are cosine-
         distributed, so their hit points sample the side as the form factor weighs it), and
-        whether at least MIN_HITS rays measured it. Returns ((mean, variance, measured), rays)."""
+        whether at least MIN_HITS rays measured it. The hemisphere at a hit point (the sky and the
+        other surfaces it sees) is read only on sides that at least WIDE_SHARE of the point's K rays
+        hit. Returns ((mean, variance, measured), rays)."""
         if self.near_radiosity is None or not near.any():
             return None, 0
         k = np.flatnonzero(near)
@@ -306,8 +313,9 @@ class Gather:
         rank = np.arange(k.size) - np.searchsorted(slot, slot)
         k = k[rank < max(int(reads), 1)]
         y = o[k] + t[k, None] * d[k]
-        By, cast = self.near_radiosity.at(he[k], hs[k], y, rng)
         slot = np.searchsorted(code, ray_code[k])
+        wide = None if K is None else hits[slot] >= WIDE_SHARE * K
+        By, cast = self.near_radiosity.at(he[k], hs[k], y, rng, wide)
         n = np.bincount(slot, minlength=len(code))
         s1 = np.stack([np.bincount(slot, weights=By[:, c], minlength=len(code)) for c in range(3)], axis=1)
         lum = By @ LUMINANCE

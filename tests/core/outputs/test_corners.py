@@ -44,7 +44,10 @@ def test_gather_points_leave_creases_and_share_vertices():
 def test_a_room_corner_reads_its_own_wall_not_the_other_one():
     """A closed white room lit by a lamp near one wall: at the room's corners, the gathered value on
     each wall agrees with a gather at a point 1 mm into that wall (the value there changes
-    smoothly): the corner point neither starts inside the other walls nor reads them."""
+    smoothly): the corner point neither starts inside the other walls nor reads them. Both are
+    estimates, each with the noise of its near reads (the other walls' light read where the rays
+    hit them, from 16 rays each): 1.2% rms apart, 3.3% at worst (0.6% and 1.8% when those walls
+    were read at their patches' means; a corner reading the other wall's back differs by half)."""
     b = SceneBuilder()
     b.box((0, 0, 0), (2, 2, 2), rho=0.6, outward=False)
     scene = b.scene([PointLight((0.3, 1.0, 1.7), (50, 50, 50))])
@@ -55,7 +58,8 @@ def test_a_room_corner_reads_its_own_wall_not_the_other_one():
     inward = mesh.corner_pos + 1e-3 * (c - mesh.corner_pos) / np.linalg.norm(c - mesh.corner_pos, axis=1,
                                                                                keepdims=True)
     ref = result.radiosity_at(inward, mesh.corner_normal, mesh.poly_face[mesh.corner_poly])
-    np.testing.assert_allclose(B, ref, rtol=0.03)
+    np.testing.assert_allclose(B, ref, rtol=0.05)
+    assert np.sqrt(np.mean((B / ref - 1) ** 2)) < 0.02
 
 
 def test_side_scores_pick_the_side_that_sees_the_scene():
