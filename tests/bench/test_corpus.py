@@ -1,21 +1,30 @@
-"""The fast subset of the corpus (bench/corpus/): three user-style scenes baked with the add-on's defaults
+"""The fast subset of the corpus (bench/corpus/): five user-style scenes baked with the add-on's defaults
 and compared per corner with their committed two-seed Cycles references (bench/corpus/refs/<scene>.npz),
 and every corpus generator built twice to the same hashes.
 
 The per-object bounds are REGRESSION BOUNDS, not targets (issue 18's are rms <= 2%, |mean| <= 1%,
 p99 <= 10%): they hold today with margin and fail when a change makes these scenes worse. The errors are
 bench/corpus/measure.py's (relative error per corner, the reference clipped below at 5% of its object's
-mean; rms noise-corrected, p99 raw; mean signed, area-weighted). Measured 2026-12-22 with Blender 5.0.1 at
-the committed code of that day (rms / p99 / mean):
+mean; rms noise-corrected, p99 raw; mean signed, area-weighted). Measured 2026-12-22 with Blender 5.0.1
+(rms / p99 / mean):
 
 - cube_single_quads_on_grid_sun (the default cube, six single quads, on a grid; sun and sky):
-  ground 0.23% / 1.28% / -0.01%, cube 1.53% / 4.95% / +0.08%.
+  ground 0.20% / 1.32% / -0.01%, cube 1.25% / 4.72% / -0.16%.
 - cabinet_gap_5cm_area (issue 18 #3: a cabinet 5 cm in front of a wall under an area light):
-  floor 0.79% / 1.60% / -0.01%, wall 5.53% / 32.6% / +0.12%, cabinet 3.94% / 19.3% / -0.07%
-  (the crevice work then in progress read wall 2.5% / 15.4%, cabinet 2.4% / 18.0%).
+  floor 0.83% / 2.84% / +0.02%, wall 2.17% / 13.5% / +0.06%, cabinet 1.89% / 14.1% / -0.06%
+  (before the crevice work: wall 5.53% / 32.6%, cabinet 3.94% / 19.3%).
 - colour_bleeding_corner_area (red and green walls meeting a white floor, a white cube; area light):
-  floor 0.37% / 2.15% / -0.01%, red wall 1.02% / 4.56% / +0.12%, green wall 0.45% / 3.84% / +0.06%,
-  cube 1.39% / 4.76% / -0.05%.
+  floor 0.31% / 1.94% / +0.02%, red wall 0.57% / 4.62% / +0.04%, green wall 0.40% / 3.30% / +0.05%,
+  cube 0.85% / 3.67% / -0.04%.
+- room_inward_normals_point_radius (a closed room lit by a point lamp with a radius, a box and a ball
+  on the floor): room 1.15% / 4.84% / +0.22%, box 0.73% / 3.93% / +0.05% (2.9% rms when the near
+  field read the other surfaces' light at the patches' means). The ball (17% rms, its contact
+  corners) is left out.
+- room_ceiling_area_ellipse_furnished (a table, a ball resting on it, an elliptic ceiling light):
+  room 0.97% / 5.04% / +0.14%, table 1.18% / 5.12% / -0.07%. The ball (16.7% rms) is left out.
+
+The figures are those of commit 3cf6f73 (the near field reads the other surfaces' light where it
+looks); before it the cube read 1.53% / 4.95%, the colour bleeding cube 1.39% / 4.76%.
 
 Bound = max(1.5 x today + 1%, today + 2%) for rms and p99, |today| + 1.5% for the mean. When a fix lowers
 an error, lower its figure here (the same margin then applies) so the gain is kept. Scenes under
@@ -41,11 +50,13 @@ from corpus import scenes as corpus_scenes  # noqa: E402
 
 #: scene -> object -> today's (rms, p99, |mean error|); the bounds are _bound(rms), _bound(p99), |mean| + 1.5%
 TODAY = {
-    "cube_single_quads_on_grid_sun": {"ground": (0.0023, 0.0128, 0.0001), "cube": (0.0153, 0.0495, 0.0008)},
-    "cabinet_gap_5cm_area": {"floor": (0.0079, 0.0160, 0.0001), "wall": (0.0553, 0.326, 0.0012),
-                             "cabinet": (0.0394, 0.193, 0.0007)},
-    "colour_bleeding_corner_area": {"floor": (0.0037, 0.0215, 0.0001), "red_wall": (0.0102, 0.0456, 0.0012),
-                                    "green_wall": (0.0045, 0.0384, 0.0006), "cube": (0.0139, 0.0476, 0.0005)},
+    "cube_single_quads_on_grid_sun": {"ground": (0.0020, 0.0132, 0.0001), "cube": (0.0125, 0.0472, 0.0016)},
+    "cabinet_gap_5cm_area": {"floor": (0.0083, 0.0284, 0.0002), "wall": (0.0217, 0.135, 0.0006),
+                             "cabinet": (0.0189, 0.141, 0.0006)},
+    "colour_bleeding_corner_area": {"floor": (0.0031, 0.0194, 0.0002), "red_wall": (0.0057, 0.0462, 0.0004),
+                                    "green_wall": (0.0040, 0.0330, 0.0005), "cube": (0.0085, 0.0367, 0.0004)},
+    "room_inward_normals_point_radius": {"room": (0.0115, 0.0484, 0.0022), "box": (0.0073, 0.0393, 0.0005)},
+    "room_ceiling_area_ellipse_furnished": {"room": (0.0097, 0.0504, 0.0014), "table": (0.0118, 0.0512, 0.0007)},
 }
 
 
