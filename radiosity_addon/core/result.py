@@ -113,8 +113,28 @@ class Result:
                                  hit_value=hit_value)
             self._gather = Gather(self.scene, self.elements, state.rays, state.contacts, side_b,
                                   self.scene.lights, emitters, state.gather_rays, state.gather_light_samples,
-                                  state.gather_error, near=near)
+                                  state.gather_error, near=near, ray_variance=self._ray_variance(emitters))
         return self._gather
+
+    def _ray_variance(self, emitters):
+        """(F,2) the variance of the luminance one gather ray brings on each face side from the
+        surfaces far brighter than the scene's mean (BRIGHT times its area-mean radiosity), as the
+        solve predicts it: sum_j F_j B_j^2 over those the side's patches see (the transport applied
+        to B^2; lamps, which the gather computes apart, left out), averaged over the side. The
+        adaptive gather takes the larger of this and its rays' own variance: where a small bright
+        surface that is no lamp (a glowing bulb of many pieces) fills a tiny share of the
+        hemisphere, most points' rays miss it, their own variance says nothing is wrong, and only
+        the points whose rays hit it were gathered again (the room of such a bulb read 6% too dark
+        on average). Bright surfaces in view fill a fair share of it, and the rays see them anyway."""
+        lum = self.radiosity @ LUMINANCE
+        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
+        lum[cols] = 0.0
+        A = self.layout.area
+        bright = np.where(lum > BRIGHT * float((A * lum).sum() / max(A.sum(), 1e-300)), lum, 0.0)
+        if not bright.any():
+            return None
+        m = self.transport.matvec(np.stack([bright * bright, np.zeros_like(lum), np.zeros_like(lum)], axis=1))
+        return face_side_means(m, self.layout, self.scene.n_faces)[..., 0]
 
     def _indirect(self, emitters, side_b):
         """(patch_indirect (P,3), hit_value (E,2,3)) for NearRadiosity: what a ray reaching an element

@@ -47,6 +47,19 @@ def point_to_parallel_rectangle(x0, x1, y0, y1, c):
     return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
 
 
+def point_to_polygons(x, n, polys):
+    """(P,) Lambert's contour integral: the unoccluded form factor from a point x (unit normal n) to
+    each planar polygon of polys (P,k,3) (a repeated corner pads a shorter one), wholly above x's
+    horizon and counter-clockwise seen from where it emits."""
+    r = np.asarray(polys, float) - np.asarray(x, float)
+    a, b = r, np.roll(r, -1, axis=1)
+    c = np.cross(a, b)
+    cn = np.linalg.norm(c, axis=-1)
+    cos = (a * b).sum(-1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+    edge = np.where(cn > 0, np.arccos(np.clip(cos, -1, 1)) * (c @ np.asarray(n, float)) / np.where(cn > 0, cn, 1), 0.0)
+    return -edge.sum(-1) / (2 * np.pi)
+
+
 def rectangle_solid_angle_from_corner(a, b, h):
     """Solid angle of an a x b rectangle seen from height h above one corner."""
     return np.arctan(a * b / (h * np.sqrt(a * a + b * b + h * h)))

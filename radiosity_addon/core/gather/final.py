@@ -101,10 +101,13 @@ class Gather:
     (_emitter_light), the lights, and the error estimate (_relative_error)."""
 
     def __init__(self, scene, elements, rays, contacts, side_radiosity, lights, emitters,
-                 gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS, near=None):
+                 gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS, near=None,
+                 ray_variance=None):
         self.scene, self.elements, self.rays, self.contacts = scene, elements, rays, contacts
         self.side_radiosity = side_radiosity
         self.near_radiosity = near          # NearRadiosity, or None: near elements read side_radiosity
+        # (F,2) the least variance the error estimate assumes for one far ray on each face side, or None
+        self.ray_variance = ray_variance
         self.lights = [l for l in lights if not isinstance(l, Sky)]
         sky = [l for l in lights if isinstance(l, Sky)]
         self.sky = sky[0].radiance if sky else None
@@ -224,6 +227,12 @@ class Gather:
         rays = _into_touched(rays, te, ts, self.side_normal)
         ray_code, near, emitter, far = _kinds(rays, code, self.emitting_side)
         Hf, n_far, s1, s2 = _far_mean(rays, far, ~(near | emitter), len(x), self._side_rows, self.sky)
+        floor = None
+        if self.ray_variance is not None:
+            on = f >= 0
+            fs = np.maximum(f, 0)
+            back = dot(lift, self.scene.face_normal[fs]) < 0
+            floor = np.where(on, self.ray_variance[fs, back.astype(np.int64)], 0.0)
         valid = np.bincount(rays.q[rays.lost], minlength=len(x)) <= BURIED * K
         L = max(1, self.light_samples * K // self.gather_rays)    # light samples grow with the rays
         Hn, near_share, var_l, cast_near = self._near_light(x, n, o, rays, code, near_ff, ray_code, near, rng)
@@ -233,7 +242,8 @@ class Gather:
         var_l += v
         H = rest[:, None] * Hf + Hn + lights
         cast = rays.e.size + cast_near + cast_emitters + cast_lights
-        return H, valid, _relative_error(H, rest, n_far, s1, s2, var_l), _harmonic_distance(rays, len(x)), cast
+        return (H, valid, _relative_error(H, rest, n_far, s1, s2, var_l, floor), _harmonic_distance(rays, len(x)),
+                cast)
 
     def _trace(self, x, n, lift, rng, K):
         """Lifted origins (m,3) of points x (m,3) (normals n, geometric normals lift) and their
@@ -407,11 +417,17 @@ def _rest_of_hemisphere(Hn, near_share, Hf, n_far):
     return rest
 
 
-def _relative_error(H, rest, n_far, s1, s2, var_l):
+def _relative_error(H, rest, n_far, s1, s2, var_l, floor=None):
     """(m,) estimated standard error of the irradiance H (m,3) relative to it (luminance): the far
-    rays' sample variance (from n_far rays' luminance sums s1, s2) scaled by their share `rest`,
-    plus the variance var_l of the sampled parts (lights, near visibility); 0 where H is dark."""
+    rays' sample variance (from n_far rays' luminance sums s1, s2; at least `floor` (m,) per ray,
+    the solve's prediction) scaled by their share `rest`, plus the variance var_l of the sampled
+    parts (lights, near visibility); 0 where H is dark, inf where it is dark but the floor is not."""
     mean = s1 / np.maximum(n_far, 1)
-    var = rest ** 2 * np.maximum(s2 / np.maximum(n_far, 1) - mean * mean, 0.0) / np.maximum(n_far, 1)
+    per_ray = np.maximum(s2 / np.maximum(n_far, 1) - mean * mean, 0.0)
+    if floor is not None:
+        per_ray = np.maximum(per_ray, floor)
+    var = rest ** 2 * per_ray / np.maximum(n_far, 1)
     total = H @ LUMINANCE
-    return np.where(total > 0, np.sqrt(var + var_l) / np.maximum(total, 1e-300), 0.0)
+    # dark, though the floor says light may arrive (every ray missed a small bright surface): unknown
+    unknown = (total <= 0) & (var > 0) if floor is not None else np.zeros(len(total), dtype=bool)
+    return np.where(total > 0, np.sqrt(var + var_l) / np.maximum(total, 1e-300), np.where(unknown, np.inf, 0.0))

@@ -6,7 +6,7 @@ import pytest
 
 from radiosity_addon.core import InvalidScene, PointLight, Sky, SunLight, bake
 from tests.support.builders import SceneBuilder, furnace_scene, points_on_face, random_face_points
-from tests.support.closed_forms import point_to_parallel_rectangle, segment_hits_box
+from tests.support.closed_forms import point_to_parallel_rectangle, point_to_polygons, segment_hits_box
 
 
 def _floor_points(n, rng, lo=0.0, hi=4.0):
@@ -222,6 +222,32 @@ def test_sky_at_the_foot_of_a_wall_reads_the_floor_where_it_is():
         err = H / truth - 1
         assert abs(err.mean()) < 0.01, (h, err.mean())
         assert np.sqrt((err ** 2).mean()) < 0.03, (h, err)
+
+
+def test_a_small_glowing_sphere_of_many_faces_reaches_every_point_on_average():
+    """A UV sphere of 288 faces (r 0.1 m, exitance 100) glowing 2 m over the floor of a black room:
+    too many pieces for a lamp, so only the gather's rays find it, about 1.6 of the first pass's 768
+    from a floor point. A point whose rays all miss it reads 0 with no variance, and was never
+    gathered again: 53 of 400 floor points read 0 and the mean was 12% low. The solve predicts
+    what one ray may bring from such bright surfaces (Result._ray_variance), so every point here
+    is gathered again: none reads 0 and the mean is within 5% of the exact form factor (Lambert's
+    contour integral over the facets facing the point; measured -1.7%, 23% rms per point)."""
+    M, r, c = 100.0, 0.1, np.array([2.0, 2.0, 2.0])
+    b = SceneBuilder()
+    b.box((0, 0, 0), (4, 4, 3), rho=0.0, outward=False)
+    bulb = b.uv_sphere(c, r, segments=24, rings=12, rho=0.0, emission=M)
+    result = bake(b.scene())
+    assert not result.gatherer().emitters                          # no lamp: read by rays
+    x = np.zeros((400, 3))
+    x[:, :2] = 2.0 + np.random.default_rng(1).uniform(-1.2, 1.2, (400, 2))
+    V = np.array(b.V)
+    polys = np.array([V[b.F[f] + b.F[f][-1:] * (4 - len(b.F[f]))] for f in bulb])      # triangles padded
+    normals = np.cross(polys[:, 1] - polys[:, 0], polys[:, 2] - polys[:, 0])
+    truth = np.array([M * point_to_polygons(p, UP, polys[(normals * (p - polys[:, 0])).sum(1) > 0]).sum()
+                      for p in x])
+    H = result.irradiance_at(x, np.tile(UP, (400, 1)), faces=np.zeros(400, int))[:, 0]
+    assert (H > 0).all()
+    assert abs(H.mean() / truth.mean() - 1) < 0.05
 
 
 def test_same_seed_same_values_and_bad_input_is_refused():

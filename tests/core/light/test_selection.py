@@ -7,7 +7,7 @@ from radiosity_addon.core.discretize.clusters import cluster
 from radiosity_addon.core.discretize.elements import make_elements
 from radiosity_addon.core.light.selection import LIGHT_AREA, bright_emitters
 from tests.support.builders import SceneBuilder
-from tests.support.closed_forms import point_to_parallel_rectangle
+from tests.support.closed_forms import point_to_parallel_rectangle, point_to_polygons
 
 
 def _grid(V, F, x0, y0, x1, y1, z, n, down=False):
@@ -77,18 +77,6 @@ def test_emission_spread_over_the_scene_stays_in_the_form_factors():
     assert len(emitters) == 1 and is_light[small].all() and not is_light[~small].any()
 
 
-def _lambert(x, n, poly):
-    """Lambert's contour integral: the unoccluded form factor from a point x with unit normal n to a
-    planar polygon (k,3) wholly above its horizon, counter-clockwise seen from where it emits."""
-    r = np.asarray(poly, float) - x
-    total = 0.0
-    for a, b in zip(r, np.roll(r, -1, axis=0)):
-        c = np.cross(a, b)
-        total += np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1, 1)) * (c @ n) / np.linalg.norm(c)
-    return -total / (2 * np.pi)
-
-
-
 def _box_polygons(lo, hi):
     """The six outward faces of an axis-aligned box, as SceneBuilder.box builds them."""
     b = SceneBuilder()
@@ -137,7 +125,7 @@ def test_a_box_shaped_lamp_is_a_light_face_by_face():
     H = res.irradiance_at(x, n)
     faces = _box_polygons(lo, hi)
     normals = [np.cross(f[1] - f[0], f[2] - f[0]) for f in faces]
-    exact = np.array([M * sum(_lambert(p, n[0], f) for f, nf in zip(faces, normals) if nf @ (p - f[0]) > 0)
+    exact = np.array([M * sum(point_to_polygons(p, n[0], [f])[0] for f, nf in zip(faces, normals) if nf @ (p - f[0]) > 0)
                       for p in x])
     rel = H[:, 0] / exact - 1
     assert np.sqrt(np.mean(rel ** 2)) < 0.01
