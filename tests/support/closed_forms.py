@@ -60,6 +60,28 @@ def point_to_polygons(x, n, polys):
     return -edge.sum(-1) / (2 * np.pi)
 
 
+def wall_foot_from_floor(floor_b, height, far=40.0, n=200001):
+    """Irradiance at height `height` on a wall standing on an infinite floor, from the floor alone:
+    the integral over the distance t from the wall of floor_b(t) t h / (2 (t^2 + h^2)^1.5) (the
+    kernel of an infinite strip parallel to the wall), by trapezoids on a geometric grid to `far`."""
+    t = np.geomspace(1e-6, far, n)
+    k = floor_b(t) * t * height / (2 * (t * t + height * height) ** 1.5)
+    return ((k[1:] + k[:-1]) * np.diff(t)).sum() / 2
+
+
+def wall_foot_errors(result, wall_face, truth, heights, n=40, seed=3):
+    """{height: (n,) H / truth(height) - 1} at n points of a wall in the plane y = 0 (facing +y, x in
+    -5..5) at each height, gathered by result.irradiance_at on face `wall_face`."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for h in heights:
+        x = np.zeros((n, 3))
+        x[:, 0], x[:, 2] = rng.uniform(-5, 5, n), h
+        H = result.irradiance_at(x, np.tile([0.0, 1.0, 0.0], (n, 1)), faces=np.full(n, wall_face))[:, 0]
+        out[h] = H / truth(h) - 1
+    return out
+
+
 def rectangle_solid_angle_from_corner(a, b, h):
     """Solid angle of an a x b rectangle seen from height h above one corner."""
     return np.arctan(a * b / (h * np.sqrt(a * a + b * b + h * h)))

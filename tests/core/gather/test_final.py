@@ -6,7 +6,8 @@ import pytest
 
 from radiosity_addon.core import InvalidScene, PointLight, Sky, SunLight, bake
 from tests.support.builders import SceneBuilder, furnace_scene, points_on_face, random_face_points
-from tests.support.closed_forms import point_to_parallel_rectangle, point_to_polygons, segment_hits_box
+from tests.support.closed_forms import (point_to_parallel_rectangle, point_to_polygons, segment_hits_box,
+                                        wall_foot_errors, wall_foot_from_floor)
 
 
 def _floor_points(n, rng, lo=0.0, hi=4.0):
@@ -210,16 +211,12 @@ def test_sky_at_the_foot_of_a_wall_reads_the_floor_where_it_is():
     b.face([(-20, 0, 0), (20, 0, 0), (20, 20, 0), (-20, 20, 0)], rho=rho)
     b.face([(-20, 0, 0), (-20, 0, 1), (20, 0, 1), (20, 0, 0)], rho=0.0)           # normal +y
     result = bake(b.scene([Sky((L, L, L))]))
-    t = np.geomspace(1e-6, 40.0, 200001)
-    floor_b = rho * np.pi * L * (1 - 0.5 * (1 - t / np.sqrt(t * t + 1)))
-    rng = np.random.default_rng(3)
-    for h in (0.005, 0.02, 0.05):
-        k = floor_b * t * h / (2 * (t * t + h * h) ** 1.5)
-        truth = np.pi * L / 2 + ((k[1:] + k[:-1]) * np.diff(t)).sum() / 2          # trapezoids
-        x = np.zeros((40, 3))
-        x[:, 0], x[:, 2] = rng.uniform(-5, 5, 40), h
-        H = result.irradiance_at(x, np.tile([0.0, 1.0, 0.0], (40, 1)), faces=np.ones(40, int))[:, 0]
-        err = H / truth - 1
+
+    def floor_b(t):
+        return rho * np.pi * L * (1 - 0.5 * (1 - t / np.sqrt(t * t + 1)))
+    errors = wall_foot_errors(result, 1, lambda h: np.pi * L / 2 + wall_foot_from_floor(floor_b, h),
+                              (0.005, 0.02, 0.05))
+    for h, err in errors.items():
         assert abs(err.mean()) < 0.01, (h, err.mean())
         assert np.sqrt((err ** 2).mean()) < 0.03, (h, err)
 

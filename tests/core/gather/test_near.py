@@ -5,6 +5,7 @@ import numpy as np
 
 from radiosity_addon.core import bake
 from tests.support.builders import SceneBuilder
+from tests.support.closed_forms import wall_foot_errors, wall_foot_from_floor
 
 
 def _glowing_wall_scene(rho=0.5, wall=1.0, floor=0.25, height=2.0):
@@ -24,20 +25,15 @@ def test_the_foot_of_a_glowing_wall_reads_the_floor_it_lights():
     one patch. A wall point at height z sees only that floor, weighted by the kernel
     t z / (2 (t^2 + z^2)^1.5). Read at the patch's mean, the points from 5 to 50 mm up read 5.8% to
     7.3% too dark on average, 2% at 0.2 m (measured before this was built); read where the rays
-    look, within 1% on average and 2.5% rms at every height (measured: 0.5% and 1.4% at worst)."""
+    look, within 1% on average and 2.5% rms at every height (measured: 0.6% and 1.4% at worst)."""
     rho, M, E_f, h = 0.5, 1.0, 0.25, 2.0
     result = bake(_glowing_wall_scene(rho, M, E_f, h))
     assert not result.gatherer().emitters                      # the wall is no lamp
-    t = np.geomspace(1e-6, 40.0, 200001)
-    floor_b = E_f + rho * M * 0.5 * (1 - t / np.sqrt(t * t + h * h))
-    rng = np.random.default_rng(3)
-    for z in (0.005, 0.02, 0.05, 0.2):
-        k = floor_b * t * z / (2 * (t * t + z * z) ** 1.5)
-        truth = ((k[1:] + k[:-1]) * np.diff(t)).sum() / 2           # trapezoids
-        x = np.zeros((40, 3))
-        x[:, 0], x[:, 2] = rng.uniform(-5, 5, 40), z
-        H = result.irradiance_at(x, np.tile([0.0, 1.0, 0.0], (40, 1)), faces=np.ones(40, int))[:, 0]
-        err = H / truth - 1
+
+    def floor_b(t):
+        return E_f + rho * M * 0.5 * (1 - t / np.sqrt(t * t + h * h))
+    errors = wall_foot_errors(result, 1, lambda z: wall_foot_from_floor(floor_b, z), (0.005, 0.02, 0.05, 0.2))
+    for z, err in errors.items():
         assert abs(err.mean()) < 0.01, (z, err.mean())
         assert np.sqrt((err ** 2).mean()) < 0.025, (z, err)
 
