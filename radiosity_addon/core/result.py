@@ -118,19 +118,17 @@ class Result:
 
     def _ray_variance(self, emitters):
         """(F,2) the variance of the luminance one gather ray brings on each face side from the
-        surfaces far brighter than the scene's mean (BRIGHT times its area-mean radiosity), as the
-        solve predicts it: sum_j F_j B_j^2 over those the side's patches see (the transport applied
-        to B^2; lamps, which the gather computes apart, left out), averaged over the side. The
-        adaptive gather takes the larger of this and its rays' own variance: where a small bright
-        surface that is no lamp (a glowing bulb of many pieces) fills a tiny share of the
+        surfaces far brighter than the scene's mean (_brighter), as the solve predicts it:
+        sum_j F_j B_j^2 over those the side's patches see (the transport applied to B^2; lamps,
+        which the gather computes apart, left out), averaged over the side; None where there are
+        none. The adaptive gather takes the larger of this and its rays' own variance: where a small
+        bright surface that is no lamp (a glowing bulb of many pieces) fills a tiny share of the
         hemisphere, most points' rays miss it, their own variance says nothing is wrong, and only
-        the points whose rays hit it were gathered again (the room of such a bulb read 6% too dark
-        on average). Bright surfaces in view fill a fair share of it, and the rays see them anyway."""
+        the points whose rays hit it would be gathered again (the picture dark on average). Bright
+        surfaces in view fill a fair share of it, and the rays see them anyway."""
         lum = self.radiosity @ LUMINANCE
-        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
-        lum[cols] = 0.0
-        A = self.layout.area
-        bright = np.where(lum > BRIGHT * float((A * lum).sum() / max(A.sum(), 1e-300)), lum, 0.0)
+        lum[_lamp_patches(emitters)] = 0.0
+        bright = np.where(self._brighter(lum), lum, 0.0)
         if not bright.any():
             return None
         m = self.transport.matvec(np.stack([bright * bright, np.zeros_like(lum), np.zeros_like(lum)], axis=1))
@@ -138,29 +136,26 @@ class Result:
 
     def _indirect(self, emitters, side_b):
         """(patch_indirect (P,3), hit_value (E,2,3)) for NearRadiosity: what a ray reaching an element
-        side brings besides the lights and small emitters (the side's radiosity less the small
-        emitters' emission, which the direct light holds, and less the emission of emitters too
-        bright for a few rays to read), and each patch's irradiance from it in the solve. (None,
-        None) where every side brings the same (a furnace): the light of the other surfaces is then
-        the same at every point."""
+        side brings besides the lights and small emitters (side_b, the side's radiosity, less the
+        lamps' emission, which the direct light holds, and less the emission of emitters too
+        bright for a few rays to read, _brighter), and each patch's irradiance from it in the solve.
+        (None, None) where every side brings the same (a furnace): the light of the other surfaces
+        is then the same at every point."""
         lay = self.layout
-        B = self.radiosity.copy()
-        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
-        # and the emitters too bright for a few rays to read (a glowing bulb of many pieces, no lamp):
-        # their own light stays the patch's
-        lum = self.emission @ LUMINANCE
-        A = self.layout.area
-        bright = lum > BRIGHT * float((A * lum).sum() / max(A.sum(), 1e-300))
-        cols = np.union1d(cols, np.flatnonzero(bright))
-        B[cols] -= self.emission[cols]
-        B = np.maximum(B, 0.0)
+        held = np.zeros_like(self.emission)
+        cols = np.union1d(_lamp_patches(emitters), np.flatnonzero(self._brighter(self.emission @ LUMINANCE)))
+        held[cols] = self.emission[cols]
         has = lay.side_patch >= 0
-        hit_value = np.where(has[..., None], B[np.maximum(lay.side_patch, 0)], 0.0)
-        hit_value[(side_b == 0.0).all(axis=-1)] = 0.0          # the covered lamp sides: dark
+        hit_value = np.maximum(side_b - np.where(has[..., None], held[np.maximum(lay.side_patch, 0)], 0.0), 0.0)
         seen = hit_value[has]
         if not seen.size or np.ptp(seen, axis=0).max() <= UNIFORM * max(seen.max(), 1e-300):
             return None, None
-        return self.transport.matvec(B), hit_value
+        return self.transport.matvec(np.maximum(self.radiosity - held, 0.0)), hit_value
+
+    def _brighter(self, lum):
+        """(P,) bool: patches whose value lum (P,) exceeds BRIGHT times its area-weighted mean."""
+        A = self.layout.area
+        return lum > BRIGHT * float((A * lum).sum() / max(A.sum(), 1e-300))
 
     def _direct_without_sky(self, emitters):
         """(P,3) W/m^2 each patch received from lights and small emitters in the solve (no sky)."""
@@ -169,7 +164,7 @@ class Result:
         for light in self.scene.lights:
             if isinstance(light, Sky) and escaped is not None:
                 D -= (np.pi * escaped)[:, None] * light.radiance[None]
-        cols = np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
+        cols = _lamp_patches(emitters)
         if cols.size:
             D += self.transport.columns(cols) @ self.emission[cols]
         return np.maximum(D, 0.0)
@@ -232,6 +227,11 @@ class Result:
         solution = light_and_solve(new_scene, self.elements, layout, patches, self.transport, state,
                                    Progress(progress), dict(self.stats), time.perf_counter())
         return Result(new_scene, self.elements, layout, patches, self.transport, state, solution)
+
+
+def _lamp_patches(emitters):
+    """The patches (sorted, unique) of light.emitters.Emitter groups."""
+    return np.unique(np.concatenate([em.patch for em in emitters])) if emitters else np.zeros(0, dtype=np.int64)
 
 
 def _points(points, normals, faces, n_faces):

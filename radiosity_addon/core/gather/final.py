@@ -201,8 +201,11 @@ class Gather:
         error, scale = np.zeros(m), np.zeros(m)
         if not free.size:
             return H, valid, error, scale, 0
+        floor = None
+        if self.ray_variance is not None:
+            floor = np.where(f >= 0, self.ray_variance[np.maximum(f, 0), side], 0.0)[free]
         H[free], valid[free], error[free], scale[free], cast = self._gather_free(x[free], n[free], f[free],
-                                                                                 lift[free], rng, K)
+                                                                                 lift[free], floor, rng, K)
         return H, valid, error, scale, cast
 
     def _point_sides(self, n, f):
@@ -215,10 +218,10 @@ class Gather:
         lift = np.where(on_face[:, None], np.where(side[:, None] == 1, -fn, fn), n)   # geometric side normal
         return side, lift
 
-    def _gather_free(self, x, n, f, lift, rng, K):
+    def _gather_free(self, x, n, f, lift, floor, rng, K):
         """Gather at points (m,3) that touch no face face to face (faces f, geometric normals lift),
         K rays each: (H (m,3), valid (m,), relative standard error (m,), distance scale (m,), rays
-        cast). The random
+        cast). floor (m,) or None: the least variance of one far ray (Result._ray_variance). The random
         stream is drawn in this order: ray directions, near-side reads, near visibility, small
         emitters, lights."""
         o, rays = self._trace(x, n, lift, rng, K)
@@ -227,12 +230,6 @@ class Gather:
         rays = _into_touched(rays, te, ts, self.side_normal)
         ray_code, near, emitter, far = _kinds(rays, code, self.emitting_side)
         Hf, n_far, s1, s2 = _far_mean(rays, far, ~(near | emitter), len(x), self._side_rows, self.sky)
-        floor = None
-        if self.ray_variance is not None:
-            on = f >= 0
-            fs = np.maximum(f, 0)
-            back = dot(lift, self.scene.face_normal[fs]) < 0
-            floor = np.where(on, self.ray_variance[fs, back.astype(np.int64)], 0.0)
         valid = np.bincount(rays.q[rays.lost], minlength=len(x)) <= BURIED * K
         L = max(1, self.light_samples * K // self.gather_rays)    # light samples grow with the rays
         Hn, near_share, var_l, cast_near = self._near_light(x, n, o, rays, code, near_ff, ray_code, near, rng)
@@ -298,7 +295,7 @@ class Gather:
                 near_share[live] += Fk[live].sum(axis=1) * frac
         return cast
 
-    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng, reads=MAX_READS, K=None):
+    def _near_radiosity(self, code, ray_code, near, o, d, t, he, hs, rng, reads, K):
         """For each near side (sorted `code`), the mean radiosity at the points where the gather's
         rays hit it (NearRadiosity: the patch's value corrected by the direct light there), its
         variance as an estimate of the side's kernel-weighted radiosity (the rays are cosine-
@@ -324,7 +321,7 @@ class Gather:
         k = k[rank < max(int(reads), 1)]
         y = o[k] + t[k, None] * d[k]
         slot = np.searchsorted(code, ray_code[k])
-        wide = None if K is None else hits[slot] >= WIDE_SHARE * K
+        wide = hits[slot] >= WIDE_SHARE * K
         By, cast = self.near_radiosity.at(he[k], hs[k], y, rng, wide)
         n = np.bincount(slot, minlength=len(code))
         s1 = np.stack([np.bincount(slot, weights=By[:, c], minlength=len(code)) for c in range(3)], axis=1)
