@@ -189,6 +189,17 @@ class Result:
             return out
         return out if return_valid else out[0]
 
+    def light_behind(self, points, normals, planes, faces=None):
+        """(N,3) W/m^2 of irradiance_at's value at points (N,3) with unit normals (N,3) that arrives
+        from behind unit planes (N,3) (planes . normals >= 0; the triangles the points lie on), which
+        Cycles' diffuse surface leaves out where a smooth normal is tilted from its triangle's
+        (Gather.light_behind): irradiance_at(...) - light_behind(...) is what Cycles bakes there."""
+        x, n, f = _points(points, normals, faces, self.scene.n_faces)
+        g = np.asarray(planes, dtype=np.float64)
+        if g.shape != x.shape or not np.isfinite(g).all():
+            raise InvalidScene(f"planes must be a finite ({len(x)},3) array like the points")
+        return self.gatherer().light_behind(x, n, g, f, seed=self._state.seed)
+
     def radiosity_at(self, points, normals, faces, return_valid=False, progress=None, target_error=None,
                      rays=None):
         """(N,3) W/m^2 leaving surface points on faces (N,): the face's emission on that side plus its

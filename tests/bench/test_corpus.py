@@ -1,4 +1,4 @@
-"""The fast subset of the corpus (bench/corpus/): five user-style scenes baked with the add-on's defaults
+"""The fast subset of the corpus (bench/corpus/): seven user-style scenes baked with the add-on's defaults
 and compared per corner with their committed two-seed Cycles references (bench/corpus/refs/<scene>.npz),
 and every corpus generator built twice to the same hashes.
 
@@ -18,10 +18,17 @@ mean; rms noise-corrected, p99 raw; mean signed, area-weighted). Measured 2026-1
   cube 0.85% / 3.67% / -0.04%.
 - room_inward_normals_point_radius (a closed room lit by a point lamp with a radius, a box and a ball
   on the floor): room 1.15% / 4.84% / +0.22%, box 0.73% / 3.93% / +0.05% (2.9% rms when the near
-  field read the other surfaces' light at the patches' means). The ball (17% rms, its contact
-  corners) is left out.
+  field read the other surfaces' light at the patches' means), ball 16.7% / 116% / +0.33% (its
+  contact corners; the mean was +3.0% when smooth corners took light from behind their triangles).
 - room_ceiling_area_ellipse_furnished (a table, a ball resting on it, an elliptic ceiling light):
   room 0.97% / 5.04% / +0.14%, table 1.18% / 5.12% / -0.07%. The ball (16.7% rms) is left out.
+- linked_duplicates_icospheres_sun (three icospheres sharing one smooth mesh on a ground; sun):
+  ground 2.85% / 2.68% / +0.02%, ball 3.98% / 21.9% / -0.23% (7.2% rms and +1.7% on the mean when
+  smooth corners took light from behind their triangles).
+- world_only_sky_objects (sky only: a smooth Suzanne sunk 2 cm into the ground, a cube): ground
+  0.30% / 1.55% / +0.07%, suzanne 96.7% / 237% / +0.21% (the rms is the corners where her eyes meet
+  her head, which Cycles reads black; the mean was +7.6% when smooth corners took light from behind
+  their triangles), cube 0.22% / 1.32% / +0.06%.
 
 The figures are those of commit 3cf6f73 (the near field reads the other surfaces' light where it
 looks); before it the cube read 1.53% / 4.95%, the colour bleeding cube 1.39% / 4.76%.
@@ -55,8 +62,12 @@ TODAY = {
                              "cabinet": (0.0189, 0.141, 0.0006)},
     "colour_bleeding_corner_area": {"floor": (0.0031, 0.0194, 0.0002), "red_wall": (0.0057, 0.0462, 0.0004),
                                     "green_wall": (0.0040, 0.0330, 0.0005), "cube": (0.0085, 0.0367, 0.0004)},
-    "room_inward_normals_point_radius": {"room": (0.0115, 0.0484, 0.0022), "box": (0.0073, 0.0393, 0.0005)},
+    "room_inward_normals_point_radius": {"room": (0.0115, 0.0484, 0.0022), "box": (0.0073, 0.0393, 0.0005),
+                                         "ball": (0.1671, 1.1585, 0.0033)},
     "room_ceiling_area_ellipse_furnished": {"room": (0.0097, 0.0504, 0.0014), "table": (0.0118, 0.0512, 0.0007)},
+    "linked_duplicates_icospheres_sun": {"ground": (0.0285, 0.0268, 0.0002), "ball": (0.0398, 0.2194, 0.0023)},
+    "world_only_sky_objects": {"ground": (0.0030, 0.0155, 0.0007), "suzanne": (0.9673, 2.3717, 0.0021),
+                               "cube": (0.0022, 0.0132, 0.0006)},
 }
 
 

@@ -206,9 +206,12 @@ def test_live_subdivision_corners_are_gathered_on_the_evaluated_surface(addon):
     """A rounded cube (live Subdivision Surface 2, smooth: convex everywhere) above a ground. Each
     original corner is gathered at the evaluated vertex its original vertex becomes (on the evaluated
     surface, where Blender bakes it), not at the cage vertex (over 0.1 m off). Applying the modifier and
-    baking again gives the same values at those vertices: the same geometry, the same points, normals
-    and gather points (on a convex surface both place the point the same way; on a concave one the
-    live bake keeps it on its triangle, where the applied bake's tangent-plane move takes it under)."""
+    baking again gives the same values at those corners (the applied corner of that vertex on the
+    polygon the original corner is baked on: where the shading normal is tilted from the triangle,
+    corners of one vertex read different light, none from behind their own triangle): the same
+    geometry, the same points, normals and gather points (on a convex surface both place the point the
+    same way; on a concave one the live bake keeps it on its triangle, where the applied bake's
+    tangent-plane move takes it under)."""
     _ground()
     _lights()
     obj = _subdivided(bpy.ops.mesh.primitive_cube_add, "Rounded", 2, size=1.0, location=(0.2, 0.1, 1.0))
@@ -221,7 +224,7 @@ def test_live_subdivision_corners_are_gathered_on_the_evaluated_surface(addon):
     assert _bvh_distance(obj, cage).min() > 0.1                          # the old gather points: off the surface
     assert _bvh_distance(obj, mesh.corner_pos).max() < 1e-5              # the new ones: on it
     assert (part.original_poly >= 0).all() and part.original_exact.all()
-    key, points, _, _, _ = gather_points(mesh, job.extracted.scene.ray_epsilon)
+    key, points, _, _, _, _ = gather_points(mesh, job.extracted.scene.ray_epsilon)
     assert _bvh_distance(obj, points).max() < 1e-3                       # a few ray epsilons into the face
     assert _mesh_state(obj.data) == before
     job.run()
@@ -236,9 +239,9 @@ def test_live_subdivision_corners_are_gathered_on_the_evaluated_surface(addon):
     select_only(obj)
     assert bpy.ops.radiosity.bake() == {"FINISHED"}
     applied = attribute(obj)[:, :3]
-    acv = np.array([lp.vertex_index for lp in obj.data.loops])
-    at_vertex = np.stack([np.bincount(acv, weights=applied[:, c]) / np.bincount(acv) for c in range(3)], 1)
-    e = relative_errors(live, at_vertex[cv])
+    loop_of = {(p.index, obj.data.loops[k].vertex_index): k for p in obj.data.polygons for k in p.loop_indices}
+    same = np.array([loop_of[(p, v)] for p, v in zip(part.original_poly, cv)])
+    e = relative_errors(live, applied[same])
     print(f"live vs applied: rms {np.sqrt((e ** 2).mean()):.4f}, max {e.max():.4f}")
     assert np.sqrt((e ** 2).mean()) < 0.01 and e.max() < 0.05
 

@@ -44,7 +44,7 @@ from ..scene.contacts import pocket_irradiance
 from ..util import threads
 from ..util.arrays import dot
 from ..util.colour import LUMINANCE
-from ..util.sampling import cosine_world
+from ..util.sampling import behind_directions, cosine_world
 from .near_field import NearField
 
 NEAR_FACTOR = 3.0
@@ -75,6 +75,9 @@ BLOCK = 256
 #: 0.05 (1,200 rays per corner on average), 0.96% at 0.02 (2,700 rays).
 TARGET_ERROR = 0.05
 MAX_RAYS = 4096
+#: rays per point for the light behind a tilted triangle (Gather.light_behind): that part is at most
+#: half the hemisphere and mostly a few percent of it, so its noise is a small share of the point's
+BEHIND_RAYS = 128
 
 
 class GatherRays(NamedTuple):
@@ -181,6 +184,45 @@ class Gather:
             todo = todo[error[todo] > (self.target_error if target_error is None else target_error)]
         self.rays_cast += int(sum(counts))
         return (H, valid, scale, error) if return_details else (H, valid)
+
+    def light_behind(self, points, normals, planes, faces=None, seed=0, rays=BEHIND_RAYS):
+        """(N,3) W/m^2: the part of irradiance() at points (N,3) (unit normals (N,3), faces (N,) or
+        None) that arrives from behind unit planes (N,3) (planes . normals >= 0): what Cycles' diffuse
+        surface leaves out where a smooth shading normal is tilted from its triangle's (it takes light
+        only from directions in front of both; a tilt theta leaves out a share (1 - cos theta) / 2 of
+        the cosine-weighted hemisphere, 10% at 37 degrees). `rays` rays per point, cosine-distributed
+        in that part (util.sampling.behind_directions): each brings the radiosity of the side it hits
+        or pi L_sky where it escapes; nothing where it is lost or reaches a small emitter, and the
+        lamps are left in: Cycles samples those as lights, and keeps their light there. 0 for points
+        touching another face face to face (they read the pocket)."""
+        x = np.ascontiguousarray(points, dtype=np.float64)
+        n = np.asarray(normals, dtype=np.float64)
+        g = np.asarray(planes, dtype=np.float64)
+        f = np.full(len(x), -1, dtype=np.int64) if faces is None else np.asarray(faces, dtype=np.int64)
+
+        def run(a, b):
+            rng = np.random.default_rng([seed, 29, zlib.crc32(x[a:b].tobytes())])
+            return self._behind(x[a:b], n[a:b], g[a:b], f[a:b], rng, rays)
+        parts = threads.chunk_map(run, len(x), min_chunk=1024)
+        return np.concatenate(parts) if parts else np.zeros((0, 3))
+
+    def _behind(self, x, n, g, f, rng, K):
+        side, lift = self._point_sides(n, f)
+        pf, _ = self.contacts.partner(x, f, side)
+        d, share = behind_directions(n, g, K, rng)
+        o, off = self.rays.lift(x, lift)
+        q = np.repeat(np.arange(len(x)), K)
+        he, hs, _, hl = self.rays.first_hit(np.take(o, q, axis=0), d.reshape(-1, 3), np.take(off, q))
+        value = np.zeros((len(q), 3))
+        hit = (he >= 0) & ~hl
+        hit[hit] = ~self.emitting_side[he[hit], hs[hit]]
+        value[hit] = np.take(self._side_rows, 2 * he[hit] + hs[hit], axis=0)
+        if self.sky is not None:
+            value[he < 0] = np.pi * self.sky
+        H = value.reshape(len(x), K, 3).mean(axis=1) * share[:, None]
+        H[pf >= 0] = 0.0
+        self.rays_cast += int(len(q))
+        return H
 
     # ------------------------------------------------------------------ one batch
     def _block(self, x, n, f, rng, K):

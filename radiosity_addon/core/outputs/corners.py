@@ -33,6 +33,10 @@ PULL_EPS = 8.0
 #: it, where its rays start behind its own triangle
 UNDER_TOL = 1e-6
 RETRY = (0.25, 0.6)
+#: a corner whose shading normal is tilted from its triangle's takes no light from behind the
+#: triangle (Cycles' diffuse surface; Result.light_behind), where that part is more than this share
+#: of the cosine-weighted hemisphere, (1 - cos tilt) / 2 (below it, 3.6 degrees, it is left in)
+CLIP_SHARE = 1e-3
 #: probe rays (local frame: x, y tangent, z normal) and their reach, as a share of the distance
 #: from a corner to its face's centre
 PROBE_DIRECTIONS = np.array([(np.cos(a) * np.sin(e), np.sin(a) * np.sin(e), np.cos(e))
@@ -72,15 +76,18 @@ class CornerMesh:
 
 
 def gather_points(mesh, eps, flip=False, probe=None):
-    """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3)) of the unique
-    gather points: corner -> keys[corner]; each point's polygon is the one of its corners whose
-    centre is nearest; directions point from each gather point towards the centre of its faces
-    (for retries). flip: the back side (normals reversed), one bool or (L,) bool per corner.
+    """(keys (L,), points (G,3), normals (G,3), polygons (G,), directions (G,3), planes (L,3)) of
+    the unique gather points: corner -> keys[corner]; each point's polygon is the one of its corners
+    whose centre is nearest; directions point from each gather point towards the centre of its faces
+    (for retries); planes: each corner's triangle normal (mesh.corner_face_normal, on the normal's
+    side), the plane light must arrive in front of, or (0, 0, 0) where the tilt leaves out less than
+    CLIP_SHARE (or without triangle normals). flip: the back side (normals reversed), one bool or (L,)
+    bool per corner.
 
     Every corner has its own point, PULL_EPS ray epsilons into its own face (within the tangent
     plane; with mesh.corner_face_normal, in the triangle's plane where the tangent plane would take
-    it under the triangle). Corners that share a vertex and a normal share one gather point, the mean of theirs,
-    unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
+    it under the triangle). Corners that share a vertex and a normal share one gather point, the mean
+    of theirs, unless `probe` (callable(points, normals, reach) -> (L,) int signature of what short rays from
     each point hit) tells them apart: at a contact line a floor corner under the box and one
     beside it see different things, as the corners of a Cycles bake do."""
     n = np.where(np.asarray(flip, dtype=bool).reshape(-1, 1), -mesh.corner_normal, mesh.corner_normal)
@@ -88,8 +95,10 @@ def gather_points(mesh, eps, flip=False, probe=None):
     target = mesh.poly_centroid[mesh.corner_poly] if mesh.corner_target is None else mesh.corner_target
     toward = target - pos
     toward -= np.einsum("ij,ij->i", toward, n)[:, None] * n              # stay in the tangent plane
+    plane = np.zeros_like(n)
     if mesh.corner_face_normal is not None:          # ... unless that goes under the corner's triangle
         g = mesh.corner_face_normal * np.sign(np.einsum("ij,ij->i", mesh.corner_face_normal, n))[:, None]
+        plane = np.where(((1 - np.einsum("ij,ij->i", g, n)) / 2 > CLIP_SHARE)[:, None], g, 0.0)
         under = np.einsum("ij,ij->i", toward, g) < -UNDER_TOL * np.linalg.norm(toward, axis=1)
         along = target - pos
         along -= np.einsum("ij,ij->i", along, g)[:, None] * g
@@ -114,7 +123,7 @@ def gather_points(mesh, eps, flip=False, probe=None):
     d2 = ((c - points[key]) ** 2).sum(axis=1)
     order = np.lexsort((d2, key))
     first = order[np.searchsorted(key[order], np.arange(G))]
-    return key, points, nrm, mesh.corner_poly[first], mean(c) - points
+    return key, points, nrm, mesh.corner_poly[first], mean(c) - points, plane
 
 
 def probe_signature(rays, points, normals, reach):
@@ -152,8 +161,8 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
         back = np.asarray(mesh.corner_backfacing, dtype=bool)
         mesh = replace(mesh, corner_normal=np.where(back[:, None], mesh.corner_face_normal, mesh.corner_normal))
         flip = back ^ bool(flip)
-    key, x, n, poly, toward = gather_points(mesh, result.scene.ray_epsilon, flip,
-                                            lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
+    key, x, n, poly, toward, planes = gather_points(mesh, result.scene.ray_epsilon, flip,
+                                                    lambda p, nn, reach: probe_signature(tracer, p, nn, reach))
     f = mesh.poly_face[poly]
     H, valid = result.irradiance_at(x, n, f, return_valid=True, progress=progress, target_error=target_error,
                                     rays=rays)
@@ -164,9 +173,18 @@ def corner_radiosity(result, mesh, flip=False, progress=None, target_error=None,
         h, ok = result.irradiance_at(x[bad] + frac * toward[bad], n[bad], f[bad], return_valid=True,
                                      target_error=target_error, rays=rays)
         H[bad[ok]], valid[bad[ok]] = h[ok], True
+        x[bad[ok]] += frac * toward[bad[ok]]
     # the irradiance is shared by a gather point's corners; each corner reflects it with its own
-    # polygon's material (corners at a material border share a point, not a colour)
+    # polygon's material (corners at a material border share a point, not a colour), less the light
+    # from behind its own triangle where its normal is tilted from it
     H, valid = H[key], valid[key]
+    tilted = np.flatnonzero(np.any(planes != 0, axis=1))
+    if tilted.size:
+        pair = row_ids(key[tilted], *np.round(planes[tilted] * 1e6).astype(np.int64).T)
+        one = np.zeros(int(pair.max()) + 1, dtype=np.int64)
+        one[pair] = tilted
+        k = key[one]
+        H[tilted] = np.maximum(H[tilted] - result.light_behind(x[k], n[k], planes[one], f[k])[pair], 0.0)
     scene = result.scene
     f = mesh.poly_face[mesh.corner_poly]
     n = np.where(np.asarray(flip, dtype=bool).reshape(-1, 1), -mesh.corner_normal, mesh.corner_normal)

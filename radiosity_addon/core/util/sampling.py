@@ -102,6 +102,39 @@ def cosine_world(normals, n, rng):
     return out
 
 
+def behind_directions(normals, planes, k, rng):
+    """Directions (P,k,3) cosine-distributed about unit normals (P,3) within the part of their
+    hemisphere behind unit planes (P,3) (planes . normals >= 0), and that part's share (P,) of the
+    cosine-weighted hemisphere, (1 - cos theta) / 2 for a tilt theta between the two.
+
+    In the disc of Malley's method (a uniform point (u, v) of the unit disc gives the cosine
+    direction (u, v, sqrt(1 - u^2 - v^2)), u towards the plane's tilt) the part behind the plane is
+    the crescent u < -cos(theta) sqrt(1 - v^2): v has the disc's marginal density, 2 sqrt(1 - v^2) / pi
+    (inverted by bisection, v = sin psi), and u is uniform across the crescent at that v. The
+    uniforms are a shifted R2 pattern per point."""
+    n = np.asarray(normals, dtype=np.float64)
+    g = np.asarray(planes, dtype=np.float64)
+    c = np.clip(np.einsum("ij,ij->i", g, n), 0.0, 1.0)
+    x = g - c[:, None] * n
+    norm = np.linalg.norm(x, axis=1)
+    t, _ = tangent_frames(n)
+    x = np.where((norm > 1e-12)[:, None], x / np.maximum(norm, 1e-300)[:, None], t)
+    y = np.cross(n, x)
+    a = shifted_pattern(len(n), k, rng)
+    target = np.pi * (a[..., 0] - 0.5)                  # psi + sin(2 psi) / 2 = target, psi in [-pi/2, pi/2]
+    lo, hi = np.full(target.shape, -np.pi / 2), np.full(target.shape, np.pi / 2)
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        low = mid + 0.5 * np.sin(2 * mid) < target
+        lo, hi = np.where(low, mid, lo), np.where(low, hi, mid)
+    psi = 0.5 * (lo + hi)
+    v, w = np.sin(psi), np.cos(psi)
+    u = -w * (c[:, None] + (1 - c[:, None]) * a[..., 1])
+    z = np.sqrt(np.maximum(0.0, 1.0 - u * u - v * v))
+    d = u[..., None] * x[:, None] + v[..., None] * y[:, None] + z[..., None] * n[:, None]
+    return d, (1 - c) / 2
+
+
 def to_world(local, normals):
     """Rotate local directions (P,S,3) (z along the normal) into world space."""
     t, b = tangent_frames(normals)

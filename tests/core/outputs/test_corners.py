@@ -33,7 +33,7 @@ def test_gather_points_leave_creases_and_share_vertices():
     b.box((0, 0, 0), (1, 1, 1), outward=False)
     scene = b.scene()
     mesh = corner_mesh(scene)
-    key, x, n, poly, _ = gather_points(mesh, scene.ray_epsilon)
+    key, x, n, poly, _, _ = gather_points(mesh, scene.ray_epsilon)
     assert len(x) == 24                        # 8 vertices x 3 walls: no two walls share a normal
     own = np.abs(np.einsum("ij,ij->i", x - scene.vertices[[scene.faces[f][0] for f in poly]], n))
     assert (own < 1e-12).all()
@@ -135,9 +135,35 @@ def test_a_corner_normal_tilted_off_its_triangle_is_gathered_above_it():
             tilt = np.array([slope * np.cos(a), slope * np.sin(a), -1.0])
             n = np.tile(tilt / np.linalg.norm(tilt), (len(mesh.corner_pos), 1))
             m = replace(mesh, corner_normal=n, corner_face_normal=np.tile([0.0, 0.0, -1.0], (len(n), 1)))
-            key, x, _, _, _ = gather_points(m, scene.ray_epsilon)
+            key, x, _, _, _, _ = gather_points(m, scene.ray_epsilon)
             assert (x[:, 2] <= h + 1e-12).all()                    # on or below the ceiling's plane
             H, _ = corner_radiosity(result, m, contents="LIGHT")
             exact = M * np.array([point_to_parallel_rectangle(-L - p[0], L - p[0], -L - p[1], L - p[1], h)
                                   for p in x[key]])
             np.testing.assert_allclose(H[:, 0], exact, rtol=0.01)     # the tilt and the rays: < 0.9%
+
+
+def test_a_smooth_corner_takes_no_light_from_behind_its_triangle():
+    """An octahedron shaded smooth (each corner's normal along its vertex's axis, 54.7 degrees from
+    its triangle's) under a uniform sky, nothing else. Cycles' diffuse surface takes light only from
+    directions in front of both the shading normal and the triangle, so each corner reflects the sky
+    over that part of its hemisphere: B = rho pi L (1 + cos theta) / 2, 21% less than the whole sky
+    (which the corners read before, 26.8% too bright). The convex shape sees nothing of itself there:
+    every ray escapes, the value is exact."""
+    c, r = np.array([0.0, 0.0, 2.0]), 0.5
+    b = SceneBuilder()
+    for sx in (1, -1):
+        for sy in (1, -1):
+            for sz in (1, -1):
+                tri = [c + r * sx * np.eye(3)[0], c + r * sy * np.eye(3)[1], c + r * sz * np.eye(3)[2]]
+                if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), (sx, sy, sz)) < 0:
+                    tri = tri[::-1]
+                b.face(tri, rho=0.8)
+    scene = b.scene([Sky((1.0, 1.0, 1.0))])
+    result = bake(scene, patch_size=0.25)
+    mesh = corner_mesh(scene)
+    mesh = replace(mesh, corner_normal=(mesh.corner_pos - c) / r,
+                   corner_face_normal=scene.face_normal[mesh.poly_face[mesh.corner_poly]])
+    B, valid = corner_radiosity(result, mesh)
+    assert valid.all()
+    np.testing.assert_allclose(B, 0.8 * np.pi * (1 + 1 / np.sqrt(3)) / 2, rtol=1e-6)

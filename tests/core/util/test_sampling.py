@@ -1,7 +1,8 @@
 """Sample points and directions (core.util.sampling) against brute force."""
 import numpy as np
 
-from radiosity_addon.core.util.sampling import clipped_quad_points, cosine_directions, cosine_world, quad_points, to_world
+from radiosity_addon.core.util.sampling import (behind_directions, clipped_quad_points, cosine_directions, cosine_world,
+                                               quad_points, to_world)
 
 
 def test_clipped_points_lie_in_front_and_match_whole_quads_elsewhere():
@@ -28,3 +29,26 @@ def test_cosine_world_is_cosine_directions_in_world_space():
     assert np.array_equal(cosine_world(n, 50, np.random.default_rng(11)), a)
     assert a.shape == (300, 64, 3) and np.allclose(np.linalg.norm(a, axis=2), 1.0)
     assert (np.einsum("pkj,pj->pk", a, n) >= 0).all()
+
+
+def test_behind_directions_are_the_cosine_directions_behind_the_plane():
+    """Against rejection from the whole cosine hemisphere: the same share, (1 - cos theta) / 2, every
+    direction in front of the normal and behind the plane, and the same distribution there (the means
+    of the direction's components agree within the rejection sample's noise)."""
+    rng = np.random.default_rng(4)
+    n = rng.normal(size=(3, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    theta = np.radians([8.0, 37.0, 85.0])
+    t = np.cross(n, rng.normal(size=(3, 3)))
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    g = np.cos(theta)[:, None] * n + np.sin(theta)[:, None] * t
+    d, share = behind_directions(n, g, 4096, rng)
+    np.testing.assert_allclose(share, (1 - np.cos(theta)) / 2, rtol=1e-12)
+    assert np.allclose(np.linalg.norm(d, axis=2), 1.0)
+    assert (np.einsum("pkj,pj->pk", d, n) >= 0).all() and (np.einsum("pkj,pj->pk", d, g) <= 1e-9).all()
+    whole = cosine_world(n, 2048, rng)                                   # (3, 2025, 3)
+    for i in range(3):
+        keep = whole[i][whole[i] @ g[i] <= 0]
+        np.testing.assert_allclose(len(keep) / len(whole[i]), share[i], atol=3e-3)
+        spread = keep.std(axis=0) / np.sqrt(len(keep))
+        assert (np.abs(d[i].mean(axis=0) - keep.mean(axis=0)) < 4 * spread + 2e-3).all()
