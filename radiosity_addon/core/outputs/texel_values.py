@@ -24,6 +24,7 @@ from ..errors import InvalidScene, RadiosityWarning
 from ..progress import Progress
 from ..util import threads
 from ..util.sampling import tangent_frames
+from .corners import CLIP_SHARE
 from .shading import check_contents, shown
 from .texel_cache import COARSE, adaptive_irradiance
 from .texels import place_only, slices, texel_inset
@@ -287,8 +288,19 @@ class _Shade:
 
     def irradiance(self, x, n, poly, progress):
         """(H (m,3) W/m^2, valid (m,), scale (m,) m, error (m,): Gather.irradiance(return_details))
-        at the points (polygons without a core face: free points, face -1)."""
-        return self.result.irradiance_at(x, n, self.poly_face[poly], progress=progress, return_details=True)
+        at the points (polygons without a core face: free points, face -1). Where a point's shading
+        normal is tilted from its face by more than CLIP_SHARE, H takes away the light from behind
+        the face (Result.light_behind), as a Cycles bake does and the corners do."""
+        f = self.poly_face[poly]
+        H, valid, scale, error = self.result.irradiance_at(x, n, f, progress=progress, return_details=True)
+        g = self.result.scene.face_normal[np.maximum(f, 0)]
+        c = np.einsum("ij,ij->i", g, n)
+        g = g * np.sign(c)[:, None]
+        tilted = np.flatnonzero((f >= 0) & ((1 - np.abs(c)) / 2 > CLIP_SHARE))
+        if tilted.size:
+            t = tilted
+            H[t] = np.maximum(H[t] - self.result.light_behind(x[t], n[t], g[t], f[t]), 0.0)
+        return H, valid, scale, error
 
     def show(self, H, n, poly, tex):
         """(m,3) W/m^2 that points with normals n on polygons poly show under irradiance H (m,3)."""

@@ -290,3 +290,37 @@ def test_wall_texels_along_the_floor_and_at_corners_do_not_leak():
     assert np.median(rel) < 0.01 and rel.max() < 0.1, (np.median(rel), rel.max())
     with pytest.warns(RadiosityWarning, match="inset"):
         texel_radiosity(result, raster(mesh, 4, 4), mesh["poly_face"])
+
+
+def test_smooth_texels_take_no_light_from_behind_their_face():
+    """An octahedron shaded smooth (vertex normals along the axes, interpolated across each face)
+    under a uniform sky: each sub-sample reflects the sky over the directions in front of both its
+    shading normal and its face, rho pi L (1 + n . n_face) / 2, as a Cycles texture bake does; a texel
+    holds the mean of its sub-samples. Within 0.2% when every sub-sample is gathered (the share of a
+    point's stratified rays that go behind its face into the solid is exact only on average); within
+    the texel cache's tolerance with the default cache. Taking the light from behind their faces, the
+    inner texels read up to 16% too bright."""
+    c, r, rho = np.array([0.0, 0.0, 2.0]), 0.5, 0.8
+    b = SceneBuilder()
+    for sx in (1, -1):
+        for sy in (1, -1):
+            for sz in (1, -1):
+                tri = [c + r * sx * np.eye(3)[0], c + r * sy * np.eye(3)[1], c + r * sz * np.eye(3)[2]]
+                if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), (sx, sy, sz)) < 0:
+                    tri = tri[::-1]
+                b.face(tri, rho=rho)
+    scene = b.scene([Sky((1.0, 1.0, 1.0))])
+    result = bake(scene, patch_size=0.25)
+    boxes = [(0.25 * (k % 4) + 0.01, 0.5 * (k // 4) + 0.01, 0.25 * (k % 4) + 0.24, 0.5 * (k // 4) + 0.49)
+             for k in range(8)]
+    mesh = uv_mesh(scene, range(8), [rect_uv(3, *box) for box in boxes])
+    mesh["corner_normal"] = (mesh["corner_pos"] - c) / r
+    tx = raster(mesh, 64, 32, inset=texel_inset(scene))
+    g = scene.face_normal[mesh["poly_face"][tx.poly]]                                  # (N,S,3)
+    expected = rho * np.pi * (1 + np.einsum("nsj,nsj->ns", tx.normals.astype(float), g)) / 2
+    inner = (tx.coverage > 0.999) & tx.inside.all(axis=1)
+    i, j = tx.ij
+    for cache, rtol in ((1, 2e-3), (None, 0.01)):
+        img, _ = texel_radiosity(result, tx, mesh["poly_face"], **({} if cache is None else {"cache": cache}))
+        np.testing.assert_allclose(img[j, i, 0][inner], expected.mean(axis=1)[inner], rtol=rtol)
+    assert expected.min() < 0.8 * rho * np.pi                            # the test reaches the strong tilts
