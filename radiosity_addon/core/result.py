@@ -111,9 +111,12 @@ class Result:
                                  self._direct_without_sky(emitters), state.rays, sky=sky[0] if sky else None,
                                  patch_sky=state.escaped, sky_rays=NEAR_RAYS, patch_indirect=patch_indirect,
                                  hit_value=hit_value)
+            has = (lay.side_patch >= 0)[..., None]
+            reflected = np.maximum(side_b - np.where(has, self.emission[np.maximum(lay.side_patch, 0)], 0.0), 0.0)
             self._gather = Gather(self.scene, self.elements, state.rays, state.contacts, side_b,
                                   self.scene.lights, emitters, state.gather_rays, state.gather_light_samples,
-                                  state.gather_error, near=near, ray_variance=self._ray_variance(emitters))
+                                  state.gather_error, near=near, ray_variance=self._ray_variance(emitters),
+                                  reflected=reflected)
         return self._gather
 
     def _ray_variance(self, emitters):

@@ -194,3 +194,50 @@ def test_emissive_square_matches_cycles_and_closed_form(addon):
     print("emitter: radiosity", ours / truth - 1, "Cycles", ref / truth - 1)
     np.testing.assert_allclose(ref, truth, rtol=0.01)
     np.testing.assert_allclose(ours, ref, rtol=0.01)
+
+
+def test_smooth_ball_in_a_furnace_matches_cycles(addon):
+    """A UV sphere of 8 segments and 4 rings shaded smooth inside a closed room, every surface
+    emitting radiance 1 and reflecting 0.5 (the furnace radiance is 2 for the full hemisphere).
+    Cycles' diffuse surface takes no light from behind a corner's triangle where its smooth normal
+    is tilted from it, but it samples the emitting surfaces as lights and keeps part of their light
+    there: where 5-10% of the hemisphere lies behind, Cycles reads 1.954 (1024 samples), 2.3% under
+    the furnace radiance, between the add-on's 1.970 (emission left in) and 1.939 (everything behind
+    taken away). Per corner the add-on is within 0.88% rms of Cycles (mean +0.69%); reading the
+    whole hemisphere (2.0 everywhere) it was 2.31% rms, mean +2.22%."""
+    from radiosity_addon.blender.compat import ensure_node_tree
+    m = bpy.data.materials.new("furnace")
+    ensure_node_tree(m)
+    nt = m.node_tree
+    nt.nodes.clear()
+    out, add = nt.nodes.new("ShaderNodeOutputMaterial"), nt.nodes.new("ShaderNodeAddShader")
+    d, e = nt.nodes.new("ShaderNodeBsdfDiffuse"), nt.nodes.new("ShaderNodeEmission")
+    d.inputs[0].default_value = (0.5, 0.5, 0.5, 1.0)
+    e.inputs[0].default_value, e.inputs[1].default_value = (1.0, 1.0, 1.0, 1.0), 1.0
+    nt.links.new(d.outputs[0], add.inputs[0])
+    nt.links.new(e.outputs[0], add.inputs[1])
+    nt.links.new(add.outputs[0], out.inputs[0])
+    bpy.ops.mesh.primitive_cube_add(size=4.0, location=(0, 0, 2))
+    room = bpy.context.object
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.flip_normals()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    room.data.materials.append(m)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=8, ring_count=4, radius=0.5, location=(0, 0, 2))
+    ball = bpy.context.object
+    ball.data.shade_smooth()
+    ball.data.materials.append(m)
+    world = bpy.data.worlds.new("Black")
+    ensure_node_tree(world)
+    world.node_tree.nodes["Background"].inputs[0].default_value = (0.0, 0.0, 0.0, 1.0)
+    bpy.context.scene.world = world
+    select_only(ball)
+    assert bpy.ops.radiosity.bake() == {"FINISHED"}
+    ours = attribute(ball)[:, :3].mean(axis=1)
+    bpy.context.scene.cycles.use_adaptive_sampling = False
+    ref = cycles_bake(ball, samples=1024)[:, :3].mean(axis=1)
+    e = ours / ref - 1
+    print(f"smooth ball in a furnace: rms {np.sqrt(np.mean(e ** 2)):.4f}, max {np.abs(e).max():.4f}, "
+          f"mean {ours.mean() / ref.mean() - 1:+.4f}; Cycles {ref.min():.3f}-{ref.max():.3f}")
+    assert np.sqrt(np.mean(e ** 2)) < 0.015 and abs(ours.mean() / ref.mean() - 1) < 0.012
+    assert ref.min() < 0.985 * 2.0 and ours.min() < 0.99 * 2.0     # both below the full-hemisphere value

@@ -105,7 +105,7 @@ class Gather:
 
     def __init__(self, scene, elements, rays, contacts, side_radiosity, lights, emitters,
                  gather_rays=256, light_samples=64, target_error=TARGET_ERROR, max_rays=MAX_RAYS, near=None,
-                 ray_variance=None):
+                 ray_variance=None, reflected=None):
         self.scene, self.elements, self.rays, self.contacts = scene, elements, rays, contacts
         self.side_radiosity = side_radiosity
         self.near_radiosity = near          # NearRadiosity, or None: near elements read side_radiosity
@@ -125,6 +125,10 @@ class Gather:
         self.side_normal = side_normals(elements)
         # (2E,3) rows element * 2 + side, for np.take
         self._side_rows = np.ascontiguousarray(side_radiosity, dtype=np.float64).reshape(-1, 3)
+        # (2E,3) what light_behind's rays bring: each side's reflected light (reflected (E,2,3), the
+        # radiosity less the emission), or its radiosity
+        self._reflected_rows = (self._side_rows if reflected is None
+                                else np.ascontiguousarray(reflected, dtype=np.float64).reshape(-1, 3))
         self.near_field = NearField(elements, rays, self.side_normal, self._side_rows, self.emitting_side,
                                     scene.two_sided[elements.face], factor=NEAR_FACTOR, min_ff=NEAR_MIN_FF,
                                     touch_cos=TOUCH_COS)
@@ -191,10 +195,12 @@ class Gather:
         surface leaves out where a smooth shading normal is tilted from its triangle's (it takes light
         only from directions in front of both; a tilt theta leaves out a share (1 - cos theta) / 2 of
         the cosine-weighted hemisphere, 10% at 37 degrees). `rays` rays per point, cosine-distributed
-        in that part (util.sampling.behind_directions): each brings the radiosity of the side it hits
-        or pi L_sky where it escapes; nothing where it is lost or reaches a small emitter, and the
-        lamps are left in: Cycles samples those as lights, and keeps their light there. 0 for points
-        touching another face face to face (they read the pocket)."""
+        in that part (util.sampling.behind_directions): each brings the light the side it hits
+        reflects (the gatherer's `reflected`) or pi L_sky where it escapes, nothing where it is lost.
+        Emission and the lamps are left in: Cycles samples lamps and emitting surfaces as lights and
+        keeps much of their light there (a smooth ball in a furnace: Cycles 2.2% under the furnace
+        value where 7.5% of the hemisphere lies behind, 3.1% with the emission taken away too, 1.9%
+        without it). 0 for points touching another face face to face (they read the pocket)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         g = np.asarray(planes, dtype=np.float64)
@@ -215,8 +221,7 @@ class Gather:
         he, hs, _, hl = self.rays.first_hit(np.take(o, q, axis=0), d.reshape(-1, 3), np.take(off, q))
         value = np.zeros((len(q), 3))
         hit = (he >= 0) & ~hl
-        hit[hit] = ~self.emitting_side[he[hit], hs[hit]]
-        value[hit] = np.take(self._side_rows, 2 * he[hit] + hs[hit], axis=0)
+        value[hit] = np.take(self._reflected_rows, 2 * he[hit] + hs[hit], axis=0)
         if self.sky is not None:
             value[he < 0] = np.pi * self.sky
         H = value.reshape(len(x), K, 3).mean(axis=1) * share[:, None]
