@@ -89,6 +89,39 @@ def _top_corners(obj):
                      for c in range(p.loop_start, p.loop_start + p.loop_total)])
 
 
+def test_inside_of_a_mesh_of_several_islands_shows_its_patches(monkeypatch):
+    """Suzanne (Add > Monkey: a head and two eyes, three islands of one mesh) glowing as a furnace
+    over a floor under a lamp: her inside sees her own eyes, not another object, so it is her
+    inside (its patches are shown, no gather; it was gathered while the eyes counted as another
+    object, 6-7 s per head in the furnished room), and reads the furnace value there."""
+    import radiosity_addon
+    from radiosity_addon.core.outputs import sides
+    scenes._start()
+    glow = scenes.glowing_diffuse_material("glow", 0.5, 0.1)
+    head = scenes._primitive(bpy.ops.mesh.primitive_monkey_add, "head", glow, smooth=True, subsurf_levels=1,
+                             size=1.0, location=(0, 0, 1))
+    floor = scenes.mesh_object("floor", [scenes.rect((-2, -2, 0), (4, 0, 0), (0, 4, 0), 0.25)],
+                               scenes.diffuse_material("grey", (0.5, 0.5, 0.5)))
+    scenes.lamp("lamp", "POINT", (0.5, -2.0, 3.0), 200.0)
+    scenes.set_world()
+    gathered = []
+    real = sides.corner_radiosity
+
+    def counting(result, mesh, flip=False, **kw):
+        gathered.append(flip)
+        return real(result, mesh, flip=flip, **kw)
+    monkeypatch.setattr(sides, "corner_radiosity", counting)
+
+    radiosity_addon.register()
+    try:
+        select_only(head, floor)
+        assert bpy.ops.radiosity.bake() == {"FINISHED"}
+        assert gathered == [False, False]          # the fronts; not her inside, not the floor's underside
+        inside = attribute(head, "Radiosity_back")[:, :3]
+        np.testing.assert_allclose(np.median(inside), 0.2, rtol=0.01)
+    finally:
+        radiosity_addon.unregister()
+
 def test_open_box_in_a_room_shows_its_lit_outside_as_cycles_does(addon):
     """A box without a bottom (0.6 m, five 6 x 6 grids, normals outward, not joined: one island and
     one connected region each) on the floor of a 2 m room open at its front (a Cornell box), a point

@@ -215,19 +215,31 @@ def side_scores(result):
 
 
 def _side_scores(result):
-    scene, el, lay = result.scene, result.elements, result.layout
+    scene, lay = result.scene, result.layout
     hits, same = result.transport.region_sums(regions(scene)[lay.face])
-    other = hits - same
     caught = result.transport.matvec(hits[:, None])[:, 0]
-    out = np.zeros((scene.n_faces, 2, 3))
+    return np.stack([_side_means(result, v) for v in (hits - same, hits, caught)], axis=2)
+
+
+def label_shares(result, labels):
+    """(F,2) per face and side: the share of the light leaving it that reaches faces of another
+    label (labels: (F,) int per face, e.g. the object each face belongs to), area-weighted over the
+    face's elements (0 for a side that does not exist). One pass over the transport matrix."""
+    hits, same = result.transport.region_sums(np.asarray(labels)[result.layout.face])
+    return _side_means(result, hits - same)
+
+
+def _side_means(result, v):
+    """(F,2): the area-weighted mean over each face side's elements of per-patch values v (P,)."""
+    scene, el, lay = result.scene, result.elements, result.layout
+    out = np.zeros((scene.n_faces, 2))
     for side in (0, 1):
         sp = lay.side_patch[:, side]
         ok = sp >= 0
         w = el.area[ok]
         den = np.bincount(el.face[ok], weights=w, minlength=scene.n_faces)
-        for k, v in enumerate((other, hits, caught)):
-            num = np.bincount(el.face[ok], weights=w * v[sp[ok]], minlength=scene.n_faces)
-            out[:, side, k] = num / np.where(den > 0, den, 1.0)
+        num = np.bincount(el.face[ok], weights=w * v[sp[ok]], minlength=scene.n_faces)
+        out[:, side] = num / np.where(den > 0, den, 1.0)
     return out
 
 

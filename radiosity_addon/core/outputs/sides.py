@@ -20,7 +20,7 @@ their arrays are read, and part.corner_mesh()).
 import numpy as np
 
 from ..discretize.patchset import face_side_means
-from .corners import corner_radiosity, side_scores
+from .corners import corner_radiosity, label_shares, side_scores
 from .shading import check_contents
 
 #: a side whose light reaches other objects (side_scores) for at most this share sees none of them
@@ -176,26 +176,43 @@ UNSHOWN_TARGET = 0.1
 UNSHOWN_RAYS = 256
 
 
-#: an unshown side whose light reaches other objects for at most this share (area-weighted) and that
-#: no light reaches directly is an object's inside (or a side facing nothing): it shows its patches
+#: an unshown side whose light reaches other objects for at most this share (area-weighted) and on
+#: at most this share of whose area direct light falls is an object's inside (or a side facing
+#: nothing): it shows its patches
 ENCLOSED_SHARE = 0.01
 
 
 def _enclosed(result, extracted, part, side):
-    """True when the part's `side` sees essentially only its own object (side_scores: the share of
-    its light reaching another connected region at most ENCLOSED_SHARE) and gets no direct light:
-    the inside of a closed mesh, a room's outside. Its values are smooth there, so the patch
-    radiosity stands in for a gather."""
+    """True when the part's `side` sees essentially only its own object (the share of its light
+    reaching another object at most ENCLOSED_SHARE, _object_shares) and direct light on at most
+    that share of its area: the inside of a closed mesh (its eyes inside Suzanne's head count as her
+    own; a lamp's ray through the gap at her mouth does not open her), a room's outside. Its values
+    are smooth there, so the patch radiosity stands in for a gather."""
     faces, fside = _side_faces(extracted, part, side)
     ok = faces >= 0
     if not ok.any():
         return True
     w = part.poly_area[ok]
-    other = side_scores(result)[faces[ok], fside[ok], 0]
+    other = _object_shares(result, extracted)[faces[ok], fside[ok]]
     if (other * w).sum() > ENCLOSED_SHARE * w.sum():
         return False
     direct = face_side_means(result.direct_irradiance, result.patches, extracted.scene.n_faces)
-    return not (direct[faces[ok], fside[ok]] > 0).any()
+    lit = direct[faces[ok], fside[ok]].max(axis=1) > 0
+    return (lit * w).sum() <= ENCLOSED_SHARE * w.sum()
+
+
+def _object_shares(result, extracted):
+    """(F,2) per face side: the share of its light that reaches another object (another MeshPart;
+    core.outputs.corners.label_shares), computed once per result and extraction."""
+    cached = getattr(result, "_object_shares", None)
+    if cached is not None and cached[0] is extracted:
+        return cached[1]
+    offsets = np.array([p.poly_offset for p in extracted.parts], dtype=np.int64)
+    order = np.argsort(offsets, kind="stable")
+    part_of = order[np.maximum(np.searchsorted(offsets[order], extracted.face_poly, side="right") - 1, 0)]
+    out = label_shares(result, part_of)
+    result._object_shares = (extracted, out)
+    return out
 
 
 def corner_values(result, extracted, part, mode="GATHER", smooth_angle=0.5236, progress=None, sides=None,
