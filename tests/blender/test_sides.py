@@ -27,9 +27,21 @@ sys.path.insert(0, os.path.join(ROOT, "bench"))
 import scenes  # noqa: E402
 
 
+def _count_gathers(monkeypatch):
+    """A list that gets the `flip` of every corner gather the bake's sides make from now on."""
+    from radiosity_addon.core.outputs import sides
+    gathered = []
+    real = sides.corner_radiosity
+
+    def counting(result, mesh, flip=False, **kw):
+        gathered.append(flip)
+        return real(result, mesh, flip=flip, **kw)
+    monkeypatch.setattr(sides, "corner_radiosity", counting)
+    return gathered
+
+
 def test_inside_of_a_closed_sphere_shows_its_patches_and_reads_the_furnace_value(monkeypatch):
     import radiosity_addon
-    from radiosity_addon.core.outputs import sides
     scenes._start()
     glow = scenes.glowing_diffuse_material("glow", 0.5, 0.1)
     sphere = scenes._primitive(bpy.ops.mesh.primitive_uv_sphere_add, "sphere", glow, smooth=True,
@@ -38,13 +50,7 @@ def test_inside_of_a_closed_sphere_shows_its_patches_and_reads_the_furnace_value
                                scenes.diffuse_material("grey", (0.5, 0.5, 0.5)))
     scenes.lamp("lamp", "POINT", (0.5, 0.3, 3.0), 200.0)
     scenes.set_world()
-    gathered = []
-    real = sides.corner_radiosity
-
-    def counting(result, mesh, flip=False, **kw):
-        gathered.append(flip)
-        return real(result, mesh, flip=flip, **kw)
-    monkeypatch.setattr(sides, "corner_radiosity", counting)
+    gathered = _count_gathers(monkeypatch)
 
     radiosity_addon.register()
     try:
@@ -95,7 +101,6 @@ def test_inside_of_a_mesh_of_several_islands_shows_its_patches(monkeypatch):
     inside (its patches are shown, no gather; it was gathered while the eyes counted as another
     object, 6-7 s per head in the furnished room), and reads the furnace value there."""
     import radiosity_addon
-    from radiosity_addon.core.outputs import sides
     scenes._start()
     glow = scenes.glowing_diffuse_material("glow", 0.5, 0.1)
     head = scenes._primitive(bpy.ops.mesh.primitive_monkey_add, "head", glow, smooth=True, subsurf_levels=1,
@@ -104,13 +109,7 @@ def test_inside_of_a_mesh_of_several_islands_shows_its_patches(monkeypatch):
                                scenes.diffuse_material("grey", (0.5, 0.5, 0.5)))
     scenes.lamp("lamp", "POINT", (0.5, -2.0, 3.0), 200.0)
     scenes.set_world()
-    gathered = []
-    real = sides.corner_radiosity
-
-    def counting(result, mesh, flip=False, **kw):
-        gathered.append(flip)
-        return real(result, mesh, flip=flip, **kw)
-    monkeypatch.setattr(sides, "corner_radiosity", counting)
+    gathered = _count_gathers(monkeypatch)
 
     radiosity_addon.register()
     try:

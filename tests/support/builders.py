@@ -111,6 +111,17 @@ class SceneBuilder:
             self.two.append(two_sided)
         return np.arange(first, len(self.F))
 
+    def octahedron(self, centre, r, rho=0.5):
+        """Eight outward triangles |x| + |y| + |z| = r about centre (separate vertices per face)."""
+        c = np.asarray(centre, dtype=float)
+        for sx in (1, -1):
+            for sy in (1, -1):
+                for sz in (1, -1):
+                    tri = [c + r * sx * np.eye(3)[0], c + r * sy * np.eye(3)[1], c + r * sz * np.eye(3)[2]]
+                    if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), (sx, sy, sz)) < 0:
+                        tri = tri[::-1]
+                    self.face(tri, rho=rho)
+
     def scene(self, lights=()):
         return Scene(np.array(self.V), self.F, np.array(self.rho), np.array(self.em), lights,
                      two_sided=np.array(self.two, dtype=bool))

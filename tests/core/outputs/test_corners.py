@@ -152,13 +152,7 @@ def test_a_smooth_corner_takes_no_light_from_behind_its_triangle():
     every ray escapes, the value is exact."""
     c, r = np.array([0.0, 0.0, 2.0]), 0.5
     b = SceneBuilder()
-    for sx in (1, -1):
-        for sy in (1, -1):
-            for sz in (1, -1):
-                tri = [c + r * sx * np.eye(3)[0], c + r * sy * np.eye(3)[1], c + r * sz * np.eye(3)[2]]
-                if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), (sx, sy, sz)) < 0:
-                    tri = tri[::-1]
-                b.face(tri, rho=0.8)
+    b.octahedron(c, r, rho=0.8)
     scene = b.scene([Sky((1.0, 1.0, 1.0))])
     result = bake(scene, patch_size=0.25)
     mesh = corner_mesh(scene)

@@ -302,13 +302,7 @@ def test_smooth_texels_take_no_light_from_behind_their_face():
     inner texels read up to 16% too bright."""
     c, r, rho = np.array([0.0, 0.0, 2.0]), 0.5, 0.8
     b = SceneBuilder()
-    for sx in (1, -1):
-        for sy in (1, -1):
-            for sz in (1, -1):
-                tri = [c + r * sx * np.eye(3)[0], c + r * sy * np.eye(3)[1], c + r * sz * np.eye(3)[2]]
-                if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), (sx, sy, sz)) < 0:
-                    tri = tri[::-1]
-                b.face(tri, rho=rho)
+    b.octahedron(c, r, rho=rho)
     scene = b.scene([Sky((1.0, 1.0, 1.0))])
     result = bake(scene, patch_size=0.25)
     boxes = [(0.25 * (k % 4) + 0.01, 0.5 * (k // 4) + 0.01, 0.25 * (k % 4) + 0.24, 0.5 * (k // 4) + 0.49)
