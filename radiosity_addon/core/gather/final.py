@@ -198,9 +198,9 @@ class Gather:
         in that part (util.sampling.behind_directions): each brings the light the side it hits
         reflects (the gatherer's `reflected`) or pi L_sky where it escapes, nothing where it is lost.
         Emission and the lamps are left in: Cycles samples lamps and emitting surfaces as lights and
-        keeps much of their light there (a smooth ball in a furnace: Cycles 2.2% under the furnace
-        value where 7.5% of the hemisphere lies behind, 3.1% with the emission taken away too, 1.9%
-        without it). 0 for points touching another face face to face (they read the pocket)."""
+        keeps much of their light there (a smooth ball in a furnace, where 5-10% of the hemisphere
+        lies behind: Cycles 2.3% under the furnace value, this 1.5%, 3.1% with the emission taken
+        away too). 0 for points touching another face face to face (they read the pocket)."""
         x = np.ascontiguousarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         g = np.asarray(planes, dtype=np.float64)
@@ -210,6 +210,7 @@ class Gather:
             rng = np.random.default_rng([seed, 29, zlib.crc32(x[a:b].tobytes())])
             return self._behind(x[a:b], n[a:b], g[a:b], f[a:b], rng, rays)
         parts = threads.chunk_map(run, len(x), min_chunk=1024)
+        self.rays_cast += len(x) * rays
         return np.concatenate(parts) if parts else np.zeros((0, 3))
 
     def _behind(self, x, n, g, f, rng, K):
@@ -226,7 +227,6 @@ class Gather:
             value[he < 0] = np.pi * self.sky
         H = value.reshape(len(x), K, 3).mean(axis=1) * share[:, None]
         H[pf >= 0] = 0.0
-        self.rays_cast += int(len(q))
         return H
 
     # ------------------------------------------------------------------ one batch

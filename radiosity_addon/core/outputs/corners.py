@@ -97,8 +97,7 @@ def gather_points(mesh, eps, flip=False, probe=None):
     toward -= np.einsum("ij,ij->i", toward, n)[:, None] * n              # stay in the tangent plane
     plane = np.zeros_like(n)
     if mesh.corner_face_normal is not None:          # ... unless that goes under the corner's triangle
-        g = mesh.corner_face_normal * np.sign(np.einsum("ij,ij->i", mesh.corner_face_normal, n))[:, None]
-        plane = np.where(((1 - np.einsum("ij,ij->i", g, n)) / 2 > CLIP_SHARE)[:, None], g, 0.0)
+        plane, g = behind_planes(n, mesh.corner_face_normal)
         under = np.einsum("ij,ij->i", toward, g) < -UNDER_TOL * np.linalg.norm(toward, axis=1)
         along = target - pos
         along -= np.einsum("ij,ij->i", along, g)[:, None] * g
@@ -124,6 +123,17 @@ def gather_points(mesh, eps, flip=False, probe=None):
     order = np.lexsort((d2, key))
     first = order[np.searchsorted(key[order], np.arange(G))]
     return key, points, nrm, mesh.corner_poly[first], mean(c) - points, plane
+
+
+def behind_planes(normals, triangle_normals):
+    """(planes (N,3), oriented (N,3)): the triangles' unit normals turned to the side of the unit
+    shading normals (oriented), and the same where the tilt between the two leaves out more than
+    CLIP_SHARE of the cosine-weighted hemisphere, (1 - cos tilt) / 2, else (0, 0, 0): the planes
+    whose light from behind a point takes away (Result.light_behind), as Cycles' diffuse surface
+    does."""
+    c = np.einsum("ij,ij->i", triangle_normals, normals)
+    g = triangle_normals * np.sign(c)[:, None]
+    return np.where(((1 - np.abs(c)) / 2 > CLIP_SHARE)[:, None], g, 0.0), g
 
 
 def probe_signature(rays, points, normals, reach):

@@ -24,7 +24,7 @@ from ..errors import InvalidScene, RadiosityWarning
 from ..progress import Progress
 from ..util import threads
 from ..util.sampling import tangent_frames
-from .corners import CLIP_SHARE
+from .corners import behind_planes
 from .shading import check_contents, shown
 from .texel_cache import COARSE, adaptive_irradiance
 from .texels import place_only, slices, texel_inset
@@ -289,16 +289,13 @@ class _Shade:
     def irradiance(self, x, n, poly, progress):
         """(H (m,3) W/m^2, valid (m,), scale (m,) m, error (m,): Gather.irradiance(return_details))
         at the points (polygons without a core face: free points, face -1). Where a point's shading
-        normal is tilted from its face by more than CLIP_SHARE, H takes away the light from behind
+        normal is tilted from its face (corners.behind_planes), H takes away the light from behind
         the face (Result.light_behind), as a Cycles bake does and the corners do."""
         f = self.poly_face[poly]
         H, valid, scale, error = self.result.irradiance_at(x, n, f, progress=progress, return_details=True)
-        g = self.result.scene.face_normal[np.maximum(f, 0)]
-        c = np.einsum("ij,ij->i", g, n)
-        g = g * np.sign(c)[:, None]
-        tilted = np.flatnonzero((f >= 0) & ((1 - np.abs(c)) / 2 > CLIP_SHARE))
-        if tilted.size:
-            t = tilted
+        g, _ = behind_planes(n, self.result.scene.face_normal[np.maximum(f, 0)])
+        t = np.flatnonzero((f >= 0) & np.any(g != 0, axis=1))
+        if t.size:
             H[t] = np.maximum(H[t] - self.result.light_behind(x[t], n[t], g[t], f[t]), 0.0)
         return H, valid, scale, error
 
